@@ -1,0 +1,253 @@
+//! wbhold task files (format v0): a TOML description of the scene (robot,
+//! objects, props) and a sequence of steps, parsed and validated with precise
+//! `file:line:column: field: message; allowed: ...` errors.
+//!
+//! See `crates/task/README.md` for the format reference.
+//!
+//! ```
+//! let src = r#"
+//! [task]
+//! name = "demo"
+//!
+//! [[steps]]
+//! kind = "hold"
+//! duration = 2.5
+//! "#;
+//! let task = wbhold_task::parse_task_str(src, std::path::Path::new("demo.toml")).unwrap();
+//! assert_eq!(task.total_duration(), 2.5);
+//! ```
+
+mod error;
+mod parse;
+mod value;
+
+use std::path::Path;
+
+use serde::Serialize;
+
+pub use error::{Diagnostic, TaskError};
+
+/// Read and validate a task file.
+///
+/// I/O failures become [`TaskError::Io`] naming `path`; everything else is a
+/// [`TaskError::Invalid`] diagnostic with line, column and field path.
+pub fn parse_task_file(path: &Path) -> Result<TaskFile, TaskError> {
+    let src = std::fs::read_to_string(path).map_err(|source| TaskError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_task_str(&src, path)
+}
+
+/// Validate task-file source text. `path` is only used in error messages.
+pub fn parse_task_str(src: &str, path: &Path) -> Result<TaskFile, TaskError> {
+    parse::parse(src, path).map_err(TaskError::Invalid)
+}
+
+/// A validated task file.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TaskFile {
+    pub task: TaskMeta,
+    pub robot: RobotOptions,
+    pub sim: SimOptions,
+    pub objects: Vec<ObjectSpec>,
+    pub props: Vec<PropSpec>,
+    pub steps: Vec<Step>,
+}
+
+impl TaskFile {
+    /// Sum of the durations of all steps that have one, in seconds.
+    pub fn total_duration(&self) -> f64 {
+        self.steps.iter().filter_map(Step::duration).sum()
+    }
+}
+
+/// `[task]`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TaskMeta {
+    pub name: String,
+    pub description: Option<String>,
+}
+
+/// `[robot]`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RobotOptions {
+    pub body: RobotBody,
+    pub end_effector: EndEffector,
+    /// World position of the pelvis (free joint) at start, metres.
+    pub base_pos: [f64; 3],
+    /// Heading about +z at start, degrees (0 = facing +x).
+    pub base_yaw_deg: f64,
+}
+
+impl RobotOptions {
+    pub const DEFAULT_BASE_POS: [f64; 3] = [0.0, 0.0, 0.793];
+}
+
+impl Default for RobotOptions {
+    fn default() -> Self {
+        RobotOptions {
+            body: RobotBody::default(),
+            end_effector: EndEffector::default(),
+            base_pos: Self::DEFAULT_BASE_POS,
+            base_yaw_deg: 0.0,
+        }
+    }
+}
+
+/// `robot.body`
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize)]
+pub enum RobotBody {
+    /// Unitree G1, 29 actuated DoF. TOML: `"g1_29dof"`.
+    #[default]
+    #[serde(rename = "g1_29dof")]
+    G1_29dof,
+}
+
+impl RobotBody {
+    /// The TOML spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RobotBody::G1_29dof => "g1_29dof",
+        }
+    }
+}
+
+/// `robot.end_effector`
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize)]
+pub enum EndEffector {
+    /// Robotiq 2F-85 parallel gripper on each wrist. TOML: `"robotiq_2f85"`.
+    #[default]
+    #[serde(rename = "robotiq_2f85")]
+    Robotiq2f85,
+}
+
+impl EndEffector {
+    /// The TOML spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EndEffector::Robotiq2f85 => "robotiq_2f85",
+        }
+    }
+}
+
+/// `[sim]`
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimOptions {
+    /// Physics timestep, seconds, in (0, 0.01].
+    pub timestep: f64,
+    pub seed: u64,
+    /// Logging rate, Hz, in (0, 1000].
+    pub log_rate_hz: f64,
+}
+
+impl SimOptions {
+    pub const DEFAULT_TIMESTEP: f64 = 0.001;
+    pub const MAX_TIMESTEP: f64 = 0.01;
+    pub const DEFAULT_LOG_RATE_HZ: f64 = 100.0;
+    pub const MAX_LOG_RATE_HZ: f64 = 1000.0;
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions {
+            timestep: Self::DEFAULT_TIMESTEP,
+            seed: 0,
+            log_rate_hz: Self::DEFAULT_LOG_RATE_HZ,
+        }
+    }
+}
+
+/// `[[objects]]`: a free rigid body the robot may carry.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObjectSpec {
+    pub name: String,
+    pub shape: Shape,
+    /// kg, > 0.
+    pub mass: f64,
+    /// MuJoCo `[sliding, torsional, rolling]`.
+    pub friction: [f64; 3],
+    /// World position of the body centre at start, metres.
+    pub pos: [f64; 3],
+    pub yaw_deg: f64,
+    pub rgba: [f32; 4],
+}
+
+impl ObjectSpec {
+    pub const DEFAULT_FRICTION: [f64; 3] = [1.0, 0.005, 0.0001];
+    pub const DEFAULT_RGBA: [f32; 4] = [0.8, 0.3, 0.2, 1.0];
+}
+
+/// Object geometry (half extents / radii in metres).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "shape", rename_all = "snake_case")]
+pub enum Shape {
+    Box { half_size: [f64; 3] },
+    Cylinder { radius: f64, half_height: f64 },
+    Sphere { radius: f64 },
+}
+
+impl Shape {
+    /// Half of the vertical extent when upright (yaw only), metres.
+    pub fn half_height(&self) -> f64 {
+        match self {
+            Shape::Box { half_size } => half_size[2],
+            Shape::Cylinder { half_height, .. } => *half_height,
+            Shape::Sphere { radius } => *radius,
+        }
+    }
+}
+
+/// `[[props]]`: static scenery.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PropSpec {
+    pub name: String,
+    pub kind: PropKind,
+    /// See [`PropKind`] for which point of the prop this is.
+    pub pos: [f64; 3],
+    pub yaw_deg: f64,
+    pub rgba: [f32; 4],
+}
+
+impl PropSpec {
+    pub const DEFAULT_RGBA: [f32; 4] = [0.6, 0.6, 0.6, 1.0];
+    pub const DEFAULT_CONTAINER_WALL: f64 = 0.01;
+}
+
+/// Prop geometry (half extents in metres).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum PropKind {
+    /// Table top slab `half_size`; `pos` is the centre of the top surface.
+    /// Legs down to the floor are the simulator's business.
+    Table { half_size: [f64; 3] },
+    /// Open-topped box with outer half extents `half_size` and wall/floor
+    /// thickness `wall`; `pos` is the centre of the (outer) floor underside.
+    Container { half_size: [f64; 3], wall: f64 },
+    /// Static box; `pos` is its centre.
+    Block { half_size: [f64; 3] },
+}
+
+/// `[[steps]]`: what the controller does, in order.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Step {
+    /// Stand and hold the current grasp for `duration` seconds.
+    Hold { duration: f64 },
+}
+
+impl Step {
+    /// The TOML `kind` string.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Step::Hold { .. } => "hold",
+        }
+    }
+
+    /// Fixed duration in seconds, if the step has one.
+    pub fn duration(&self) -> Option<f64> {
+        match self {
+            Step::Hold { duration } => Some(*duration),
+        }
+    }
+}

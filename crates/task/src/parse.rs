@@ -1,0 +1,667 @@
+//! Task file v0: walk the spanned TOML tree and build a [`TaskFile`].
+
+use std::ops::Range;
+use std::path::Path;
+
+use toml::de::DeTable;
+
+use crate::error::{Ctx, Diagnostic};
+use crate::value::{
+    Check, R, SValue, Table, array_of_tables, enum_value, number, numbers, one_of, quote, string,
+    uint,
+};
+use crate::{
+    EndEffector, ObjectSpec, PropKind, PropSpec, RobotBody, RobotOptions, Shape, SimOptions, Step,
+    TaskFile, TaskMeta,
+};
+
+const ROOT_KEYS: &[&str] = &["task", "robot", "sim", "objects", "props", "steps"];
+const TASK_KEYS: &[&str] = &["name", "description"];
+const ROBOT_KEYS: &[&str] = &["body", "end_effector", "base_pos", "base_yaw_deg"];
+const SIM_KEYS: &[&str] = &["timestep", "seed", "log_rate_hz"];
+const OBJECT_KEYS: &[&str] = &[
+    "name", "shape", "size", "mass", "friction", "pos", "yaw_deg", "rgba",
+];
+
+const ROBOT_BODIES: &[(&str, RobotBody)] = &[("g1_29dof", RobotBody::G1_29dof)];
+const END_EFFECTORS: &[(&str, EndEffector)] = &[("robotiq_2f85", EndEffector::Robotiq2f85)];
+
+const NAME_ALLOWED: &str = "a non-empty string of letters, digits, '_' and '-'";
+const POS_ALLOWED: &str = "an array of 3 finite numbers [x, y, z] (m)";
+const RGBA_ALLOWED: &str = "an array of 4 numbers in [0, 1] [r, g, b, a]";
+const FRICTION_ALLOWED: &str =
+    "a number >= 0 (sliding) or an array of 3 numbers >= 0 [sliding, torsional, rolling]";
+const DEG_ALLOWED: &str = "a finite number (degrees)";
+
+pub(crate) fn parse(src: &str, path: &Path) -> Result<TaskFile, Box<Diagnostic>> {
+    let ctx = Ctx { src, path };
+    let doc = DeTable::parse(src).map_err(|e| syntax_error(&ctx, &e))?;
+    let root = Table::from_table(doc.span(), String::new(), doc.get_ref());
+    document(&ctx, &root)
+}
+
+fn syntax_error(ctx: &Ctx<'_>, e: &toml::de::Error) -> Box<Diagnostic> {
+    let span = e.span().unwrap_or(0..0);
+    let raw = e.message();
+    let (message, allowed) = match raw.split_once(", expected ") {
+        Some((m, a)) if a != "nothing" => (format!("TOML syntax error: {m}"), Some(a.to_owned())),
+        Some((m, _)) => (format!("TOML syntax error: {m}"), None),
+        None => (format!("TOML syntax error: {raw}"), None),
+    };
+    let allowed = allowed.or_else(|| {
+        Some(
+            "valid TOML: `key = value` lines, [table] and [[array]] headers (https://toml.io)"
+                .to_owned(),
+        )
+    });
+    let field = syntax_field(ctx.src, span.start);
+    ctx.diag(span, field, message, allowed)
+}
+
+/// Best-effort field path for a syntax error at byte `offset`: the last
+/// table header before it plus the key on the offending line, if any.
+fn syntax_field(src: &str, offset: usize) -> String {
+    let mut header = String::new();
+    let mut array_counts: Vec<(String, usize)> = Vec::new();
+    let mut pos = 0usize;
+    for line in src.split_inclusive('\n') {
+        let start = pos;
+        pos = pos.saturating_add(line.len());
+        let t = line.trim();
+        let on_error_line = offset >= start && offset < pos;
+        if on_error_line {
+            if t.starts_with('[') {
+                return header_name(t).map_or_else(String::new, |(name, _)| name);
+            }
+            return match leading_key(t) {
+                Some(k) => crate::value::join(&header, k),
+                None => header,
+            };
+        }
+        if let Some((name, is_array)) = header_name(t) {
+            header = if is_array {
+                let n = match array_counts.iter_mut().find(|(k, _)| *k == name) {
+                    Some((_, c)) => {
+                        *c += 1;
+                        *c
+                    }
+                    None => {
+                        array_counts.push((name.clone(), 0));
+                        0
+                    }
+                };
+                format!("{name}[{n}]")
+            } else {
+                name
+            };
+        }
+    }
+    header
+}
+
+fn is_bare_key_char(c: char) -> bool {
+    c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.'
+}
+
+/// `[name]` / `[[name]]` on a trimmed line -> (name, is_array).
+fn header_name(t: &str) -> Option<(String, bool)> {
+    let (rest, is_array) = if let Some(r) = t.strip_prefix("[[") {
+        (r, true)
+    } else if let Some(r) = t.strip_prefix('[') {
+        (r, false)
+    } else {
+        return None;
+    };
+    let name: String = rest
+        .trim_start()
+        .chars()
+        .take_while(|&c| is_bare_key_char(c))
+        .collect();
+    if name.is_empty() {
+        None
+    } else {
+        Some((name, is_array))
+    }
+}
+
+/// `key = ...` on a trimmed line -> key.
+fn leading_key(t: &str) -> Option<&str> {
+    let end = t
+        .char_indices()
+        .find(|&(_, c)| !is_bare_key_char(c))
+        .map_or(t.len(), |(i, _)| i);
+    let key = t.get(..end)?;
+    let rest = t.get(end..)?.trim_start();
+    (!key.is_empty() && rest.starts_with('=')).then_some(key)
+}
+
+fn document(ctx: &Ctx<'_>, root: &Table<'_, '_>) -> R<TaskFile> {
+    root.deny_unknown(ctx, ROOT_KEYS, None)?;
+
+    let task = match root.get("task") {
+        Some(v) => task_meta(ctx, v)?,
+        None => {
+            return Err(ctx.diag(
+                root.span.clone(),
+                "task",
+                "missing required [task] table",
+                Some("a [task] table with name = \"...\"".to_owned()),
+            ));
+        }
+    };
+    let robot = root
+        .opt("robot", |f, v| robot(ctx, f, v))?
+        .unwrap_or_default();
+    let sim = root.opt("sim", |f, v| sim(ctx, f, v))?.unwrap_or_default();
+
+    let mut names: Vec<NameUse> = Vec::new();
+    let mut objects = Vec::new();
+    if let Some(v) = root.get("objects") {
+        for t in array_of_tables(ctx, "objects", v)? {
+            let (o, span) = object(ctx, &t)?;
+            names.push(NameUse {
+                name: o.name.clone(),
+                span,
+                field: t.child("name"),
+            });
+            objects.push(o);
+        }
+    }
+    let mut props = Vec::new();
+    if let Some(v) = root.get("props") {
+        for t in array_of_tables(ctx, "props", v)? {
+            let (p, span) = prop(ctx, &t)?;
+            names.push(NameUse {
+                name: p.name.clone(),
+                span,
+                field: t.child("name"),
+            });
+            props.push(p);
+        }
+    }
+    check_unique_names(ctx, names)?;
+
+    let steps_allowed = format!(
+        "at least one [[steps]] table with kind = {}",
+        one_of(&step_kind_names())
+    );
+    let steps = match root.get("steps") {
+        Some(v) => {
+            let tables = array_of_tables(ctx, "steps", v)?;
+            if tables.is_empty() {
+                return Err(ctx.diag(
+                    v.span(),
+                    "steps",
+                    "no steps: at least one step is required",
+                    Some(steps_allowed),
+                ));
+            }
+            tables.iter().map(|t| step(ctx, t)).collect::<R<Vec<_>>>()?
+        }
+        None => {
+            return Err(ctx.diag(
+                root.span.clone(),
+                "steps",
+                "missing required [[steps]]: at least one step is required",
+                Some(steps_allowed),
+            ));
+        }
+    };
+
+    Ok(TaskFile {
+        task,
+        robot,
+        sim,
+        objects,
+        props,
+        steps,
+    })
+}
+
+fn task_meta(ctx: &Ctx<'_>, v: &SValue<'_>) -> R<TaskMeta> {
+    let t = Table::from_value(ctx, "task".into(), v, "a table ([task] section)")?;
+    t.deny_unknown(ctx, TASK_KEYS, None)?;
+    let (name, _) = t.req(ctx, "name", NAME_ALLOWED, |f, v| name(ctx, f, v))?;
+    let description = t.opt("description", |f, v| {
+        string(ctx, f, v, "a string").map(str::to_owned)
+    })?;
+    Ok(TaskMeta { name, description })
+}
+
+fn robot(ctx: &Ctx<'_>, field: &str, v: &SValue<'_>) -> R<RobotOptions> {
+    let t = Table::from_value(ctx, field.into(), v, "a table ([robot] section)")?;
+    t.deny_unknown(ctx, ROBOT_KEYS, None)?;
+    let d = RobotOptions::default();
+    Ok(RobotOptions {
+        body: t
+            .opt("body", |f, v| enum_value(ctx, f, v, ROBOT_BODIES))?
+            .unwrap_or(d.body),
+        end_effector: t
+            .opt("end_effector", |f, v| enum_value(ctx, f, v, END_EFFECTORS))?
+            .unwrap_or(d.end_effector),
+        base_pos: t
+            .opt("base_pos", |f, v| {
+                numbers::<3>(ctx, f, v, Check::Finite, POS_ALLOWED)
+            })?
+            .unwrap_or(d.base_pos),
+        base_yaw_deg: t
+            .opt("base_yaw_deg", |f, v| number(ctx, f, v, Check::Finite))?
+            .unwrap_or(d.base_yaw_deg),
+    })
+}
+
+fn sim(ctx: &Ctx<'_>, field: &str, v: &SValue<'_>) -> R<SimOptions> {
+    let t = Table::from_value(ctx, field.into(), v, "a table ([sim] section)")?;
+    t.deny_unknown(ctx, SIM_KEYS, None)?;
+    let d = SimOptions::default();
+    Ok(SimOptions {
+        timestep: t
+            .opt("timestep", |f, v| {
+                number(ctx, f, v, Check::PositiveAtMost(SimOptions::MAX_TIMESTEP))
+            })?
+            .unwrap_or(d.timestep),
+        seed: t.opt("seed", |f, v| uint(ctx, f, v))?.unwrap_or(d.seed),
+        log_rate_hz: t
+            .opt("log_rate_hz", |f, v| {
+                number(
+                    ctx,
+                    f,
+                    v,
+                    Check::PositiveAtMost(SimOptions::MAX_LOG_RATE_HZ),
+                )
+            })?
+            .unwrap_or(d.log_rate_hz),
+    })
+}
+
+/// An object/prop name and the span of its value.
+fn name(ctx: &Ctx<'_>, field: &str, v: &SValue<'_>) -> R<(String, Range<usize>)> {
+    let s = string(ctx, field, v, NAME_ALLOWED)?;
+    if s.is_empty() {
+        return Err(ctx.diag(
+            v.span(),
+            field,
+            "name must not be empty",
+            Some(NAME_ALLOWED.to_owned()),
+        ));
+    }
+    if let Some(bad) = s
+        .chars()
+        .find(|&c| !(c.is_ascii_alphanumeric() || c == '_' || c == '-'))
+    {
+        return Err(ctx.diag(
+            v.span(),
+            field,
+            format!("name {} contains invalid character {bad:?}", quote(s)),
+            Some(NAME_ALLOWED.to_owned()),
+        ));
+    }
+    Ok((s.to_owned(), v.span()))
+}
+
+fn yaw(ctx: &Ctx<'_>, t: &Table<'_, '_>, key: &str) -> R<f64> {
+    Ok(t.opt(key, |f, v| {
+        crate::value::number_with(ctx, f, v, Check::Finite, Some(DEG_ALLOWED))
+    })?
+    .unwrap_or(0.0))
+}
+
+fn rgba(ctx: &Ctx<'_>, t: &Table<'_, '_>, default: [f32; 4]) -> R<[f32; 4]> {
+    Ok(t.opt("rgba", |f, v| {
+        numbers::<4>(ctx, f, v, Check::Unit, RGBA_ALLOWED).map(|c| c.map(|x| x as f32))
+    })?
+    .unwrap_or(default))
+}
+
+fn pos(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<[f64; 3]> {
+    t.req(ctx, "pos", POS_ALLOWED, |f, v| {
+        numbers::<3>(ctx, f, v, Check::Finite, POS_ALLOWED)
+    })
+}
+
+// ---------------------------------------------------------------- objects
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ShapeTag {
+    Box,
+    Cylinder,
+    Sphere,
+}
+
+const SHAPES: &[(&str, ShapeTag)] = &[
+    ("box", ShapeTag::Box),
+    ("cylinder", ShapeTag::Cylinder),
+    ("bottle", ShapeTag::Cylinder),
+    ("sphere", ShapeTag::Sphere),
+];
+
+fn size_allowed(shape: &str, tag: ShapeTag) -> String {
+    match tag {
+        ShapeTag::Box => {
+            format!(
+                "for shape \"{shape}\": an array of 3 numbers > 0 [hx, hy, hz] (half extents, m)"
+            )
+        }
+        ShapeTag::Cylinder => {
+            format!("for shape \"{shape}\": an array of 2 numbers > 0 [radius, half_height] (m)")
+        }
+        ShapeTag::Sphere => {
+            format!("for shape \"{shape}\": an array of 1 number > 0 [radius] (m)")
+        }
+    }
+}
+
+fn shape_size(ctx: &Ctx<'_>, field: &str, v: &SValue<'_>, shape: &str, tag: ShapeTag) -> R<Shape> {
+    let allowed = size_allowed(shape, tag);
+    Ok(match tag {
+        ShapeTag::Box => Shape::Box {
+            half_size: numbers::<3>(ctx, field, v, Check::Positive, &allowed)?,
+        },
+        ShapeTag::Cylinder => {
+            let [radius, half_height] = numbers::<2>(ctx, field, v, Check::Positive, &allowed)?;
+            Shape::Cylinder {
+                radius,
+                half_height,
+            }
+        }
+        ShapeTag::Sphere => {
+            let [radius] = numbers::<1>(ctx, field, v, Check::Positive, &allowed)?;
+            Shape::Sphere { radius }
+        }
+    })
+}
+
+fn friction(ctx: &Ctx<'_>, field: &str, v: &SValue<'_>) -> R<[f64; 3]> {
+    use toml::de::DeValue;
+    match v.get_ref() {
+        DeValue::Integer(_) | DeValue::Float(_) => {
+            let [_, torsional, rolling] = ObjectSpec::DEFAULT_FRICTION;
+            let sliding = crate::value::number_with(
+                ctx,
+                field,
+                v,
+                Check::NonNegative,
+                Some(FRICTION_ALLOWED),
+            )?;
+            Ok([sliding, torsional, rolling])
+        }
+        DeValue::Array(_) => numbers::<3>(ctx, field, v, Check::NonNegative, FRICTION_ALLOWED),
+        _ => Err(crate::value::wrong_type(
+            ctx,
+            field,
+            v,
+            FRICTION_ALLOWED.to_owned(),
+        )),
+    }
+}
+
+fn object(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<(ObjectSpec, Range<usize>)> {
+    t.deny_unknown(ctx, OBJECT_KEYS, None)?;
+    let (name, name_span) = t.req(ctx, "name", NAME_ALLOWED, |f, v| name(ctx, f, v))?;
+    let shape_names: Vec<&str> = SHAPES.iter().map(|(n, _)| *n).collect();
+    let (shape_name, tag) = t.req(ctx, "shape", &one_of(&shape_names), |f, v| {
+        let tag = enum_value(ctx, f, v, SHAPES)?;
+        let s = string(ctx, f, v, "")?;
+        Ok((s.to_owned(), tag))
+    })?;
+    let shape = t.req(ctx, "size", &size_allowed(&shape_name, tag), |f, v| {
+        shape_size(ctx, f, v, &shape_name, tag)
+    })?;
+    let mass = t.req(ctx, "mass", "a finite number > 0 (kg)", |f, v| {
+        number(ctx, f, v, Check::Positive)
+    })?;
+    let friction = t
+        .opt("friction", |f, v| friction(ctx, f, v))?
+        .unwrap_or(ObjectSpec::DEFAULT_FRICTION);
+    let pos = pos(ctx, t)?;
+    let yaw_deg = yaw(ctx, t, "yaw_deg")?;
+    let rgba = rgba(ctx, t, ObjectSpec::DEFAULT_RGBA)?;
+    Ok((
+        ObjectSpec {
+            name,
+            shape,
+            mass,
+            friction,
+            pos,
+            yaw_deg,
+            rgba,
+        },
+        name_span,
+    ))
+}
+
+// ------------------------------------------------------------------ props
+
+/// One prop kind: its TOML name, the keys it accepts and its reader.
+struct PropKindDef {
+    name: &'static str,
+    keys: &'static [&'static str],
+    parse: fn(&Ctx<'_>, &Table<'_, '_>) -> R<PropKind>,
+}
+
+const PROP_KINDS: &[PropKindDef] = &[
+    PropKindDef {
+        name: "table",
+        keys: &["name", "kind", "size", "pos", "yaw_deg", "rgba"],
+        parse: prop_table,
+    },
+    PropKindDef {
+        name: "container",
+        keys: &["name", "kind", "size", "wall", "pos", "yaw_deg", "rgba"],
+        parse: prop_container,
+    },
+    PropKindDef {
+        name: "block",
+        keys: &["name", "kind", "size", "pos", "yaw_deg", "rgba"],
+        parse: prop_block,
+    },
+];
+
+fn prop_size(ctx: &Ctx<'_>, t: &Table<'_, '_>, kind: &str) -> R<[f64; 3]> {
+    let allowed =
+        format!("for kind \"{kind}\": an array of 3 numbers > 0 [hx, hy, hz] (half extents, m)");
+    t.req(ctx, "size", &allowed, |f, v| {
+        numbers::<3>(ctx, f, v, Check::Positive, &allowed)
+    })
+}
+
+fn prop_table(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<PropKind> {
+    Ok(PropKind::Table {
+        half_size: prop_size(ctx, t, "table")?,
+    })
+}
+
+fn prop_block(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<PropKind> {
+    Ok(PropKind::Block {
+        half_size: prop_size(ctx, t, "block")?,
+    })
+}
+
+fn prop_container(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<PropKind> {
+    let half_size = prop_size(ctx, t, "container")?;
+    let [hx, hy, hz] = half_size;
+    let limit = hx.min(hy).min(2.0 * hz);
+    let allowed = format!("a number > 0 and < min(hx, hy, 2*hz) = {limit} (m)");
+    let wall = match t.get("wall") {
+        Some(v) => {
+            let field = t.child("wall");
+            let w = crate::value::number_with(ctx, &field, v, Check::Positive, Some(&allowed))?;
+            if w >= limit {
+                return Err(ctx.diag(
+                    v.span(),
+                    field,
+                    format!("wall thickness {w} leaves no room inside the container"),
+                    Some(allowed),
+                ));
+            }
+            w
+        }
+        None => {
+            let w = PropSpec::DEFAULT_CONTAINER_WALL;
+            if w >= limit {
+                let span = t.get("size").map_or_else(|| t.span.clone(), |v| v.span());
+                return Err(ctx.diag(
+                    span,
+                    t.child("size"),
+                    format!("container too small for the default wall thickness {w}"),
+                    Some(format!(
+                        "half extents with min(hx, hy, 2*hz) > {w}, or an explicit thinner wall"
+                    )),
+                ));
+            }
+            w
+        }
+    };
+    Ok(PropKind::Container { half_size, wall })
+}
+
+fn prop(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<(PropSpec, Range<usize>)> {
+    let mut all_keys: Vec<&str> = Vec::new();
+    for k in PROP_KINDS.iter().flat_map(|d| d.keys.iter()) {
+        if !all_keys.contains(k) {
+            all_keys.push(k);
+        }
+    }
+    t.deny_unknown(ctx, &all_keys, None)?;
+    let (name, name_span) = t.req(ctx, "name", NAME_ALLOWED, |f, v| name(ctx, f, v))?;
+    let kinds: Vec<(&str, &PropKindDef)> = PROP_KINDS.iter().map(|d| (d.name, d)).collect();
+    let kind_names: Vec<&str> = kinds.iter().map(|(n, _)| *n).collect();
+    let def = t.req(ctx, "kind", &one_of(&kind_names), |f, v| {
+        enum_value(ctx, f, v, &kinds)
+    })?;
+    t.deny_unknown(ctx, def.keys, Some(&format!("for kind \"{}\"", def.name)))?;
+    let kind = (def.parse)(ctx, t)?;
+    let pos = pos(ctx, t)?;
+    if let PropKind::Table {
+        half_size: [_, _, hz],
+    } = kind
+    {
+        let thickness = 2.0 * hz;
+        let [_, _, top_z] = pos;
+        if top_z < thickness {
+            let span = t.get("pos").map_or_else(|| t.span.clone(), |v| v.span());
+            return Err(ctx.diag(
+                span,
+                t.child("pos"),
+                format!(
+                    "table top surface at z = {} is below its slab thickness {thickness} (slab would be under the floor)",
+                    top_z
+                ),
+                Some(format!("pos[2] >= 2*hz = {thickness} (pos is the centre of the top surface)")),
+            ));
+        }
+    }
+    let yaw_deg = yaw(ctx, t, "yaw_deg")?;
+    let rgba = rgba(ctx, t, PropSpec::DEFAULT_RGBA)?;
+    Ok((
+        PropSpec {
+            name,
+            kind,
+            pos,
+            yaw_deg,
+            rgba,
+        },
+        name_span,
+    ))
+}
+
+// ------------------------------------------------------------------ names
+
+struct NameUse {
+    name: String,
+    span: Range<usize>,
+    field: String,
+}
+
+/// Names are unique across objects and props; the later one (in source
+/// order) is reported.
+fn check_unique_names(ctx: &Ctx<'_>, mut names: Vec<NameUse>) -> R<()> {
+    names.sort_by_key(|n| n.span.start);
+    for (i, later) in names.iter().enumerate() {
+        if let Some(first) = names
+            .iter()
+            .take(i)
+            .find(|earlier| earlier.name == later.name)
+        {
+            let (line, col) = ctx.line_col(first.span.start);
+            return Err(ctx.diag(
+                later.span.clone(),
+                later.field.clone(),
+                format!(
+                    "duplicate name {} (already used by {} at line {line}, column {col})",
+                    quote(&later.name),
+                    first.field
+                ),
+                Some("a name not used by any other object or prop".to_owned()),
+            ));
+        }
+    }
+    Ok(())
+}
+
+// ------------------------------------------------------------------ steps
+
+/// One step kind: its TOML name, the keys it accepts and its reader.
+/// To add a kind: add a [`Step`] variant, a reader and an entry here.
+struct StepKindDef {
+    name: &'static str,
+    keys: &'static [&'static str],
+    parse: fn(&Ctx<'_>, &Table<'_, '_>) -> R<Step>,
+}
+
+const STEP_KINDS: &[StepKindDef] = &[StepKindDef {
+    name: "hold",
+    keys: &["kind", "duration"],
+    parse: step_hold,
+}];
+
+fn step_kind_names() -> Vec<&'static str> {
+    STEP_KINDS.iter().map(|d| d.name).collect()
+}
+
+fn duration(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<f64> {
+    let allowed = "a finite number > 0 (seconds)";
+    t.req(ctx, "duration", allowed, |f, v| {
+        crate::value::number_with(ctx, f, v, Check::Positive, Some(allowed))
+    })
+}
+
+fn step_hold(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Step> {
+    Ok(Step::Hold {
+        duration: duration(ctx, t)?,
+    })
+}
+
+fn step(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Step> {
+    let mut all_keys: Vec<&str> = Vec::new();
+    for k in STEP_KINDS.iter().flat_map(|d| d.keys.iter()) {
+        if !all_keys.contains(k) {
+            all_keys.push(k);
+        }
+    }
+    t.deny_unknown(ctx, &all_keys, None)?;
+    let kinds: Vec<(&str, &StepKindDef)> = STEP_KINDS.iter().map(|d| (d.name, d)).collect();
+    let def = t.req(ctx, "kind", &one_of(&step_kind_names()), |f, v| {
+        enum_value(ctx, f, v, &kinds)
+    })?;
+    t.deny_unknown(ctx, def.keys, Some(&format!("for kind \"{}\"", def.name)))?;
+    (def.parse)(ctx, t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn syntax_field_heuristic() {
+        let src = "[task]\nname = \"x\"\n[[objects]]\nname = 1\n[[objects]]\nmass = = 2\n[sim\n";
+        assert_eq!(syntax_field(src, 0), "task");
+        assert_eq!(syntax_field(src, 8), "task.name");
+        let mass = src.find("mass").unwrap_or(0);
+        assert_eq!(syntax_field(src, mass + 7), "objects[1].mass");
+        let sim = src.find("[sim").unwrap_or(0);
+        assert_eq!(syntax_field(src, sim + 4), "sim");
+        assert_eq!(syntax_field(src, 10_000), "sim");
+        assert_eq!(syntax_field("= 3", 0), "");
+    }
+}

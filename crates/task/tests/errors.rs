@@ -1,0 +1,587 @@
+//! Every rejection: exact field path, line, column and a useful `allowed`.
+
+use std::path::Path;
+
+use wbhold_task::{Diagnostic, TaskError, parse_task_str};
+
+/// Minimal valid preamble (task + one step) so each test only adds the
+/// section under test. 6 lines.
+const HEAD: &str = "[task]\nname = \"t\"\n\n[[steps]]\nkind = \"hold\"\nduration = 1.0\n";
+
+/// A valid object table, 6 lines; `{extra}` goes at the end.
+fn object(name: &str, extra: &str) -> String {
+    format!(
+        "[[objects]]\nname = \"{name}\"\nshape = \"box\"\nsize = [0.1, 0.1, 0.1]\nmass = 0.5\npos = [0.5, 0.0, 0.85]\n{extra}"
+    )
+}
+
+#[track_caller]
+fn err(src: &str) -> Diagnostic {
+    match parse_task_str(src, Path::new("tasks/bad.toml")) {
+        Err(TaskError::Invalid(d)) => *d,
+        Err(e) => panic!("expected a diagnostic, got {e}"),
+        Ok(t) => panic!("expected an error, parsed {t:?}\n--- source ---\n{src}"),
+    }
+}
+
+/// Assert field, line, column and that `allowed` contains every `needle`.
+#[track_caller]
+fn check(d: &Diagnostic, field: &str, line: usize, column: usize, needles: &[&str]) {
+    assert_eq!(d.field, field, "field of: {d}");
+    assert_eq!((d.line, d.column), (line, column), "position of: {d}");
+    assert!(!d.message.is_empty(), "empty message: {d}");
+    let allowed = d
+        .allowed
+        .as_deref()
+        .unwrap_or_else(|| panic!("no allowed: {d}"));
+    for n in needles {
+        assert!(
+            allowed.contains(n),
+            "allowed {allowed:?} lacks {n:?} in: {d}"
+        );
+    }
+    let shown = d.to_string();
+    assert!(!shown.contains('\n'), "multi-line display: {shown:?}");
+    assert!(
+        shown.starts_with(&format!("tasks/bad.toml:{line}:{column}: {field}: ")),
+        "display: {shown}"
+    );
+}
+
+// ------------------------------------------------------------ 1. syntax
+
+#[test]
+fn syntax_error_in_key_value() {
+    let src = format!("{HEAD}[sim]\ntimestep = = 0.001\n");
+    let d = err(&src);
+    // "timestep = = 0.001": the second '=' is column 12.
+    check(&d, "sim.timestep", 8, 12, &["TOML"]);
+    assert!(d.message.contains("TOML syntax error"), "{d}");
+}
+
+#[test]
+fn syntax_error_unterminated_string_reports_expected_token() {
+    let src = "[task]\nname = \"t\n";
+    let d = err(src);
+    check(&d, "task.name", 2, 10, &["\""]);
+}
+
+#[test]
+fn syntax_error_in_array_of_tables() {
+    let src = format!("{HEAD}{}{}", object("a", ""), "[[objects]]\nmass = 0..5\n");
+    let d = err(&src);
+    // Second [[objects]] is line 13, mass on line 14; "0..5" starts at
+    // column 8 and the second '.' (column 10) is where the fraction breaks.
+    check(&d, "objects[1].mass", 14, 10, &["digits"]);
+}
+
+#[test]
+fn syntax_error_without_context_is_document() {
+    let d = err("= 1\n");
+    check(&d, "<document>", 1, 1, &[]);
+}
+
+#[test]
+fn duplicate_toml_key_is_a_syntax_error() {
+    let src = format!("{HEAD}[sim]\nseed = 1\nseed = 2\n");
+    let d = err(&src);
+    check(&d, "sim.seed", 9, 1, &["TOML"]);
+}
+
+// ------------------------------------------------------- 2. unknown key
+
+#[test]
+fn unknown_key_in_object() {
+    let src = format!("{HEAD}{}", object("a", "colour = \"red\"\n"));
+    let d = err(&src);
+    check(
+        &d,
+        "objects[0].colour",
+        13,
+        1,
+        &[
+            "\"name\"",
+            "\"shape\"",
+            "\"size\"",
+            "\"mass\"",
+            "\"friction\"",
+            "\"pos\"",
+            "\"yaw_deg\"",
+            "\"rgba\"",
+        ],
+    );
+    assert!(d.message.contains("colour"), "{d}");
+}
+
+#[test]
+fn unknown_top_level_key() {
+    let src = format!("version = 2\n{HEAD}");
+    let d = err(&src);
+    check(
+        &d,
+        "version",
+        1,
+        1,
+        &[
+            "\"task\"",
+            "\"robot\"",
+            "\"sim\"",
+            "\"objects\"",
+            "\"props\"",
+            "\"steps\"",
+        ],
+    );
+}
+
+#[test]
+fn unknown_top_level_table() {
+    let src = format!("{HEAD}[scene]\nx = 1\n");
+    let d = err(&src);
+    check(&d, "scene", 7, 2, &["\"task\""]);
+}
+
+#[test]
+fn unknown_key_in_robot_and_sim_and_task() {
+    let d = err(&format!("{HEAD}[robot]\nheight = 1.3\n"));
+    check(
+        &d,
+        "robot.height",
+        8,
+        1,
+        &[
+            "\"body\"",
+            "\"end_effector\"",
+            "\"base_pos\"",
+            "\"base_yaw_deg\"",
+        ],
+    );
+    let d = err(&format!("{HEAD}[sim]\ndt = 0.002\n"));
+    check(
+        &d,
+        "sim.dt",
+        8,
+        1,
+        &["\"timestep\"", "\"seed\"", "\"log_rate_hz\""],
+    );
+    let d =
+        err("[task]\nname = \"t\"\nauthor = \"me\"\n[[steps]]\nkind = \"hold\"\nduration = 1\n");
+    check(&d, "task.author", 3, 1, &["\"name\"", "\"description\""]);
+}
+
+#[test]
+fn unknown_key_in_step_is_kind_specific() {
+    let src = "[task]\nname = \"t\"\n[[steps]]\nkind = \"hold\"\nduration = 1\n  speed = 2\n";
+    let d = err(src);
+    check(&d, "steps[0].speed", 6, 3, &["\"kind\"", "\"duration\""]);
+}
+
+#[test]
+fn wall_is_unknown_for_a_table_prop() {
+    let src = format!(
+        "{HEAD}[[props]]\nname = \"t1\"\nkind = \"table\"\nsize = [0.3, 0.4, 0.02]\npos = [0.6, 0, 0.75]\nwall = 0.02\n"
+    );
+    let d = err(&src);
+    check(&d, "props[0].wall", 12, 1, &["\"size\"", "\"pos\""]);
+    assert!(d.message.contains("for kind \"table\""), "{d}");
+    assert!(!d.allowed.as_deref().unwrap_or("").contains("wall"), "{d}");
+}
+
+#[test]
+fn unknown_key_in_inline_table() {
+    let src = "task = { name = \"t\", tag = 1 }\n[[steps]]\nkind = \"hold\"\nduration = 1\n";
+    let d = err(src);
+    check(&d, "task.tag", 1, 22, &["\"name\""]);
+}
+
+// -------------------------------------------------------- 3. wrong type
+
+#[test]
+fn string_where_number_expected() {
+    let src = format!(
+        "{HEAD}{}",
+        object("a", "").replace("mass = 0.5", "mass = \"heavy\"")
+    );
+    let d = err(&src);
+    check(&d, "objects[0].mass", 11, 8, &["number"]);
+    assert!(d.message.contains("string \"heavy\""), "{d}");
+}
+
+#[test]
+fn number_where_string_expected() {
+    let d = err("[task]\nname = 5\n[[steps]]\nkind = \"hold\"\nduration = 1\n");
+    check(&d, "task.name", 2, 8, &["string"]);
+}
+
+#[test]
+fn number_where_array_expected() {
+    let src = format!(
+        "{HEAD}{}",
+        object("a", "").replace("pos = [0.5, 0.0, 0.85]", "pos = 0.5")
+    );
+    let d = err(&src);
+    check(&d, "objects[0].pos", 12, 7, &["array of 3"]);
+}
+
+#[test]
+fn string_inside_number_array() {
+    let src = format!("{HEAD}[robot]\nbase_pos = [0, \"y\", 0.8]\n");
+    let d = err(&src);
+    check(&d, "robot.base_pos[1]", 8, 16, &["number"]);
+}
+
+#[test]
+fn table_where_array_of_tables_expected() {
+    let src = "[task]\nname = \"t\"\n[steps]\nkind = \"hold\"\n";
+    let d = err(src);
+    check(&d, "steps", 3, 1, &["[[steps]]"]);
+}
+
+#[test]
+fn seed_must_be_integer() {
+    let d = err(&format!("{HEAD}[sim]\nseed = 1.5\n"));
+    check(&d, "sim.seed", 8, 8, &["integer"]);
+    let d = err(&format!("{HEAD}[sim]\nseed = -1\n"));
+    check(&d, "sim.seed", 8, 8, &["integer", "0"]);
+}
+
+#[test]
+fn friction_wrong_type() {
+    let src = format!("{HEAD}{}", object("a", "friction = true\n"));
+    let d = err(&src);
+    check(&d, "objects[0].friction", 13, 12, &["number", "array of 3"]);
+}
+
+#[test]
+fn section_of_wrong_type() {
+    let src = format!("robot = \"g1\"\n{HEAD}");
+    let d = err(&src);
+    check(&d, "robot", 1, 9, &["table"]);
+}
+
+// ---------------------------------------------------- 4. unknown enum value
+
+#[test]
+fn unknown_shape() {
+    let src = format!(
+        "{HEAD}{}{}",
+        object("a", ""),
+        object("b", "").replace("shape = \"box\"", "shape = \"cube\"")
+    );
+    let d = err(&src);
+    check(
+        &d,
+        "objects[1].shape",
+        15,
+        9,
+        &["\"box\"", "\"cylinder\"", "\"bottle\"", "\"sphere\""],
+    );
+    assert_eq!(
+        d.to_string(),
+        "tasks/bad.toml:15:9: objects[1].shape: unknown value \"cube\"; allowed: one of \"box\", \"cylinder\", \"bottle\", \"sphere\""
+    );
+}
+
+#[test]
+fn unknown_prop_kind() {
+    let src = format!(
+        "{HEAD}[[props]]\nname = \"p\"\nkind = \"shelf\"\nsize = [0.1, 0.1, 0.1]\npos = [1, 0, 0.1]\n"
+    );
+    let d = err(&src);
+    check(
+        &d,
+        "props[0].kind",
+        9,
+        8,
+        &["\"table\"", "\"container\"", "\"block\""],
+    );
+}
+
+#[test]
+fn unknown_step_kind() {
+    let src = "[task]\nname = \"t\"\n[[steps]]\nkind = \"hold\"\nduration = 1\n[[steps]]\nkind = \"walk\"\n";
+    let d = err(src);
+    check(&d, "steps[1].kind", 7, 8, &["\"hold\""]);
+}
+
+#[test]
+fn unknown_robot_body_and_end_effector() {
+    let d = err(&format!("{HEAD}[robot]\nbody = \"h1\"\n"));
+    check(&d, "robot.body", 8, 8, &["\"g1_29dof\""]);
+    let d = err(&format!("{HEAD}[robot]\nend_effector = \"dex3\"\n"));
+    check(&d, "robot.end_effector", 8, 16, &["\"robotiq_2f85\""]);
+}
+
+// ------------------------------------------------ 5. missing required field
+
+#[test]
+fn object_without_mass_points_at_header() {
+    let src = format!("{HEAD}{}", object("a", "").replace("mass = 0.5\n", ""));
+    let d = err(&src);
+    check(&d, "objects[0].mass", 7, 1, &["number > 0"]);
+    assert!(d.message.contains("missing"), "{d}");
+}
+
+#[test]
+fn second_object_without_shape_points_at_its_header() {
+    let src = format!(
+        "{HEAD}{}\n{}",
+        object("a", ""),
+        object("b", "").replace("shape = \"box\"\n", "")
+    );
+    let d = err(&src);
+    check(&d, "objects[1].shape", 14, 1, &["\"box\"", "\"sphere\""]);
+}
+
+#[test]
+fn task_without_name_points_at_header() {
+    let src = "\n[task]\ndescription = \"x\"\n[[steps]]\nkind = \"hold\"\nduration = 1\n";
+    let d = err(src);
+    check(&d, "task.name", 2, 1, &["string"]);
+}
+
+#[test]
+fn missing_task_table() {
+    let d = err("[[steps]]\nkind = \"hold\"\nduration = 1\n");
+    check(&d, "task", 1, 1, &["[task]", "name"]);
+}
+
+#[test]
+fn no_steps_at_all() {
+    let d = err("[task]\nname = \"t\"\n");
+    check(&d, "steps", 1, 1, &["[[steps]]", "\"hold\""]);
+}
+
+#[test]
+fn empty_steps_array() {
+    let d = err("steps = []\n[task]\nname = \"t\"\n");
+    check(&d, "steps", 1, 9, &["[[steps]]"]);
+}
+
+#[test]
+fn step_without_kind_or_duration() {
+    let d = err("[task]\nname = \"t\"\n[[steps]]\nduration = 1\n");
+    check(&d, "steps[0].kind", 3, 1, &["\"hold\""]);
+    let d = err("[task]\nname = \"t\"\n[[steps]]\nkind = \"hold\"\n");
+    check(&d, "steps[0].duration", 3, 1, &["> 0"]);
+}
+
+#[test]
+fn missing_key_in_inline_table_points_at_it() {
+    let d = err("steps = [ { kind = \"hold\" } ]\n[task]\nname = \"t\"\n");
+    check(&d, "steps[0].duration", 1, 11, &["> 0"]);
+}
+
+// --------------------------------------------------------- 6. out of range
+
+#[test]
+fn mass_zero_and_negative() {
+    for (val, col) in [("0", 8), ("-1.5", 8), ("0.0", 8)] {
+        let src = format!(
+            "{HEAD}{}",
+            object("a", "").replace("mass = 0.5", &format!("mass = {val}"))
+        );
+        let d = err(&src);
+        check(&d, "objects[0].mass", 11, col, &["> 0"]);
+        assert!(d.message.contains("out of range"), "{d}");
+    }
+}
+
+#[test]
+fn negative_size_component() {
+    let src = format!(
+        "{HEAD}{}",
+        object("a", "").replace("[0.1, 0.1, 0.1]", "[0.1, -0.1, 0.1]")
+    );
+    let d = err(&src);
+    check(&d, "objects[0].size[1]", 10, 14, &["> 0"]);
+}
+
+#[test]
+fn timestep_too_large_and_zero() {
+    let d = err(&format!("{HEAD}[sim]\ntimestep = 0.02\n"));
+    check(&d, "sim.timestep", 8, 12, &["(0, 0.01]"]);
+    let d = err(&format!("{HEAD}[sim]\ntimestep = 0\n"));
+    check(&d, "sim.timestep", 8, 12, &["(0, 0.01]"]);
+}
+
+#[test]
+fn log_rate_out_of_range() {
+    let d = err(&format!("{HEAD}[sim]\nlog_rate_hz = 2000\n"));
+    check(&d, "sim.log_rate_hz", 8, 15, &["(0, 1000]"]);
+}
+
+#[test]
+fn duration_zero_negative_nan_inf() {
+    for val in ["0", "-1", "nan", "inf", "-inf", "+nan"] {
+        let src = format!("[task]\nname = \"t\"\n[[steps]]\nkind = \"hold\"\nduration = {val}\n");
+        let d = err(&src);
+        check(&d, "steps[0].duration", 5, 12, &["> 0"]);
+    }
+    let d = err("[task]\nname = \"t\"\n[[steps]]\nkind = \"hold\"\nduration = nan\n");
+    assert!(d.message.contains("not a finite number"), "{d}");
+}
+
+#[test]
+fn infinite_position() {
+    let src = format!(
+        "{HEAD}{}",
+        object("a", "").replace("[0.5, 0.0, 0.85]", "[0.5, inf, 0.85]")
+    );
+    let d = err(&src);
+    check(&d, "objects[0].pos[1]", 12, 13, &["finite"]);
+}
+
+#[test]
+fn rgba_component_above_one() {
+    let src = format!("{HEAD}{}", object("a", "rgba = [1, 0.5, 1.5, 1]\n"));
+    let d = err(&src);
+    check(&d, "objects[0].rgba[2]", 13, 17, &["[0, 1]"]);
+}
+
+#[test]
+fn negative_friction_scalar() {
+    let src = format!("{HEAD}{}", object("a", "friction = -0.3\n"));
+    let d = err(&src);
+    check(&d, "objects[0].friction", 13, 12, &[">= 0"]);
+}
+
+#[test]
+fn container_wall_too_thick() {
+    let src = format!(
+        "{HEAD}[[props]]\nname = \"bin\"\nkind = \"container\"\nsize = [0.1, 0.2, 0.1]\nwall = 0.1\npos = [1, 0, 0]\n"
+    );
+    let d = err(&src);
+    check(&d, "props[0].wall", 11, 8, &["< min(hx, hy, 2*hz)"]);
+}
+
+#[test]
+fn table_top_below_floor() {
+    let src = format!(
+        "{HEAD}[[props]]\nname = \"t1\"\nkind = \"table\"\nsize = [0.3, 0.4, 0.02]\npos = [0.6, 0, 0.01]\n"
+    );
+    let d = err(&src);
+    check(&d, "props[0].pos", 11, 7, &["2*hz"]);
+}
+
+#[test]
+fn huge_integer_is_out_of_range_not_a_panic() {
+    let d = err(&format!("{HEAD}[sim]\nseed = 99999999999999999999\n"));
+    check(&d, "sim.seed", 8, 8, &["integer"]);
+}
+
+// -------------------------------------------------- 7. wrong array length
+
+#[test]
+fn box_size_with_two_entries() {
+    let src = format!(
+        "{HEAD}{}",
+        object("a", "").replace("[0.1, 0.1, 0.1]", "[0.1, 0.1]")
+    );
+    let d = err(&src);
+    check(
+        &d,
+        "objects[0].size",
+        10,
+        8,
+        &["for shape \"box\"", "3 numbers"],
+    );
+    assert!(d.message.contains("expected 3 elements, found 2"), "{d}");
+}
+
+#[test]
+fn pos_with_two_entries() {
+    let src = format!(
+        "{HEAD}{}",
+        object("a", "").replace("[0.5, 0.0, 0.85]", "[0.5, 0.0]")
+    );
+    let d = err(&src);
+    check(&d, "objects[0].pos", 12, 7, &["3 finite numbers"]);
+}
+
+#[test]
+fn cylinder_and_sphere_sizes() {
+    let src = format!(
+        "{HEAD}{}",
+        object("a", "").replace("shape = \"box\"", "shape = \"bottle\"")
+    );
+    let d = err(&src);
+    check(
+        &d,
+        "objects[0].size",
+        10,
+        8,
+        &["for shape \"bottle\"", "[radius, half_height]"],
+    );
+    let src = format!(
+        "{HEAD}{}",
+        object("a", "")
+            .replace("shape = \"box\"", "shape = \"sphere\"")
+            .replace("[0.1, 0.1, 0.1]", "[]")
+    );
+    let d = err(&src);
+    check(&d, "objects[0].size", 10, 8, &["[radius]"]);
+}
+
+#[test]
+fn rgba_with_three_entries() {
+    let src = format!("{HEAD}{}", object("a", "rgba = [1, 0, 0]\n"));
+    let d = err(&src);
+    check(&d, "objects[0].rgba", 13, 8, &["4 numbers"]);
+}
+
+// ---------------------------------------------------- 8. duplicate names
+
+#[test]
+fn duplicate_object_names_point_at_second() {
+    let src = format!("{HEAD}{}{}", object("crate", ""), object("crate", ""));
+    let d = err(&src);
+    check(&d, "objects[1].name", 14, 8, &["not used"]);
+    assert!(d.message.contains("objects[0].name"), "{d}");
+    assert!(d.message.contains("line 8"), "{d}");
+}
+
+#[test]
+fn duplicate_name_across_props_and_objects() {
+    // The prop comes first in the file, so the object is the duplicate.
+    let src = format!(
+        "{HEAD}[[props]]\nname = \"crate\"\nkind = \"block\"\nsize = [0.1, 0.1, 0.1]\npos = [1, 0, 0.1]\n{}",
+        object("crate", "")
+    );
+    let d = err(&src);
+    check(&d, "objects[0].name", 13, 8, &["not used"]);
+    assert!(d.message.contains("props[0].name"), "{d}");
+}
+
+#[test]
+fn empty_and_invalid_names() {
+    let d = err(&format!("{HEAD}{}", object("", "")));
+    check(&d, "objects[0].name", 8, 8, &["non-empty", "letters"]);
+    assert!(d.message.contains("empty"), "{d}");
+    let d = err(&format!("{HEAD}{}", object("my crate", "")));
+    check(&d, "objects[0].name", 8, 8, &["letters", "digits"]);
+    assert!(d.message.contains("' '"), "{d}");
+    let d = err("[task]\nname = \"a/b\"\n[[steps]]\nkind = \"hold\"\nduration = 1\n");
+    check(&d, "task.name", 2, 8, &["letters"]);
+}
+
+// ----------------------------------------------------------------- misc
+
+#[test]
+fn io_error_names_the_path() {
+    let path = Path::new("/nonexistent/wbhold/tasks/missing.toml");
+    match wbhold_task::parse_task_file(path) {
+        Err(e @ TaskError::Io { .. }) => {
+            assert!(e.to_string().contains("missing.toml"), "{e}");
+            assert!(e.diagnostic().is_none());
+        }
+        other => panic!("expected Io error, got {other:?}"),
+    }
+}
+
+#[test]
+fn columns_count_characters_not_bytes() {
+    let src = "[task]\nname = \"t\"\ndescription = \"é\"; x\n";
+    let d = err(src);
+    // `"é"` spans columns 15..17; the stray `;` is column 18.
+    check(&d, "task.description", 3, 18, &[]);
+}

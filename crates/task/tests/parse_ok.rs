@@ -1,0 +1,219 @@
+//! Valid task files: the shipped examples, defaults and accepted spellings.
+
+use std::path::{Path, PathBuf};
+
+use wbhold_task::{
+    EndEffector, ObjectSpec, PropKind, PropSpec, RobotBody, RobotOptions, Shape, SimOptions, Step,
+    TaskFile, parse_task_file, parse_task_str,
+};
+
+fn ok(src: &str) -> TaskFile {
+    parse_task_str(src, Path::new("t.toml"))
+        .unwrap_or_else(|e| panic!("{e}\n--- source ---\n{src}"))
+}
+
+#[test]
+fn stand_example_parses() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tasks/stand.toml");
+    let t = parse_task_file(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(t.task.name, "stand");
+    assert!(t.task.description.is_some());
+    assert_eq!(t.robot, RobotOptions::default());
+    assert_eq!(t.sim, SimOptions::default());
+    assert_eq!(t.steps, vec![Step::Hold { duration: 20.0 }]);
+    assert_eq!(t.total_duration(), 20.0);
+
+    let [table] = t.props.as_slice() else {
+        panic!("expected one prop: {:?}", t.props)
+    };
+    let PropKind::Table { half_size } = table.kind else {
+        panic!("expected a table: {table:?}")
+    };
+    let [crate_] = t.objects.as_slice() else {
+        panic!("expected one object: {:?}", t.objects)
+    };
+    assert_eq!(crate_.name, "crate");
+    assert_eq!(
+        crate_.shape,
+        Shape::Box {
+            half_size: [0.1; 3]
+        }
+    );
+    assert_eq!(crate_.mass, 0.5);
+    // In front of the robot (+x), about 0.6 m away.
+    assert!((table.pos[0] - 0.6).abs() < 0.1, "{table:?}");
+    assert!((table.pos[2] - 0.75).abs() < 0.05, "{table:?}");
+    // The crate rests on the table top, within its footprint.
+    assert!((crate_.pos[2] - (table.pos[2] + crate_.shape.half_height())).abs() < 1e-9);
+    assert!((crate_.pos[0] - table.pos[0]).abs() + 0.1 <= half_size[0]);
+    assert!((crate_.pos[1] - table.pos[1]).abs() + 0.1 <= half_size[1]);
+}
+
+#[test]
+fn minimal_file_gets_defaults() {
+    let t = ok("[task]\nname = \"m\"\n[[steps]]\nkind = \"hold\"\nduration = 3\n");
+    assert_eq!(t.task.description, None);
+    assert_eq!(t.robot.body, RobotBody::G1_29dof);
+    assert_eq!(t.robot.end_effector, EndEffector::Robotiq2f85);
+    assert_eq!(t.robot.base_pos, [0.0, 0.0, 0.793]);
+    assert_eq!(t.robot.base_yaw_deg, 0.0);
+    assert_eq!(t.sim.timestep, 0.001);
+    assert_eq!(t.sim.seed, 0);
+    assert_eq!(t.sim.log_rate_hz, 100.0);
+    assert!(t.objects.is_empty() && t.props.is_empty());
+    assert_eq!(t.steps[0].kind_name(), "hold");
+    assert_eq!(t.steps[0].duration(), Some(3.0));
+}
+
+#[test]
+fn object_defaults_aliases_and_friction_scalar() {
+    let t = ok(r#"
+[task]
+name = "o"
+
+[[objects]]
+name = "bottle-1"
+shape = "bottle"
+size = [0.03, 0.1]
+mass = 1            # integer accepted for a float field
+friction = 0.7
+pos = [0.5, 0.1, 0.9]
+
+[[objects]]
+name = "ball_2"
+shape = "sphere"
+size = [0.05]
+mass = 0.2
+pos = [0.5, -0.1, 0.85]
+yaw_deg = 45
+rgba = [0, 0.5, 1, 1]
+
+[[steps]]
+kind = "hold"
+duration = 1.5
+
+[[steps]]
+kind = "hold"
+duration = 2
+"#);
+    let [bottle, ball] = t.objects.as_slice() else {
+        panic!("{:?}", t.objects)
+    };
+    assert_eq!(
+        bottle,
+        &ObjectSpec {
+            name: "bottle-1".into(),
+            shape: Shape::Cylinder {
+                radius: 0.03,
+                half_height: 0.1
+            },
+            mass: 1.0,
+            friction: [0.7, 0.005, 0.0001],
+            pos: [0.5, 0.1, 0.9],
+            yaw_deg: 0.0,
+            rgba: ObjectSpec::DEFAULT_RGBA,
+        }
+    );
+    assert_eq!(ball.shape, Shape::Sphere { radius: 0.05 });
+    assert_eq!(ball.friction, ObjectSpec::DEFAULT_FRICTION);
+    assert_eq!(ball.yaw_deg, 45.0);
+    assert_eq!(ball.rgba, [0.0, 0.5, 1.0, 1.0]);
+    assert_eq!(t.total_duration(), 3.5);
+}
+
+#[test]
+fn props_of_every_kind() {
+    let t = ok(r#"
+[task]
+name = "p"
+[[props]]
+name = "table"
+kind = "table"
+size = [0.3, 0.5, 0.02]
+pos = [0.6, 0, 0.75]
+[[props]]
+name = "bin"
+kind = "container"
+size = [0.2, 0.15, 0.1]
+pos = [0.6, 0.3, 0.75]
+yaw_deg = 90
+[[props]]
+name = "shelf"
+kind = "container"
+size = [0.2, 0.15, 0.1]
+wall = 0.02
+pos = [0.6, -0.3, 0.75]
+[[props]]
+name = "step"
+kind = "block"
+size = [0.2, 0.2, 0.05]
+pos = [1.0, 0, 0.05]
+rgba = [0.1, 0.1, 0.1, 1]
+[[steps]]
+kind = "hold"
+duration = 1
+"#);
+    let kinds: Vec<&PropKind> = t.props.iter().map(|p| &p.kind).collect();
+    assert_eq!(
+        kinds,
+        vec![
+            &PropKind::Table {
+                half_size: [0.3, 0.5, 0.02]
+            },
+            &PropKind::Container {
+                half_size: [0.2, 0.15, 0.1],
+                wall: PropSpec::DEFAULT_CONTAINER_WALL
+            },
+            &PropKind::Container {
+                half_size: [0.2, 0.15, 0.1],
+                wall: 0.02
+            },
+            &PropKind::Block {
+                half_size: [0.2, 0.2, 0.05]
+            },
+        ]
+    );
+    assert_eq!(t.props[0].rgba, PropSpec::DEFAULT_RGBA);
+    assert_eq!(t.props[1].yaw_deg, 90.0);
+    assert_eq!(t.props[3].rgba, [0.1, 0.1, 0.1, 1.0]);
+}
+
+#[test]
+fn inline_tables_and_dotted_keys_are_equivalent() {
+    let a =
+        ok("task = { name = \"x\" }\nsim.seed = 7\nsteps = [{ kind = \"hold\", duration = 1 }]\n");
+    let b = ok("[task]\nname = \"x\"\n[sim]\nseed = 7\n[[steps]]\nkind = \"hold\"\nduration = 1\n");
+    assert_eq!(a, b);
+    assert_eq!(a.sim.seed, 7);
+}
+
+#[test]
+fn every_shipped_task_parses() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tasks");
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        panic!("cannot read {}", dir.display())
+    };
+    let mut n = 0;
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            parse_task_file(&p).unwrap_or_else(|e| panic!("{e}"));
+            n += 1;
+        }
+    }
+    assert!(n >= 1);
+}
+
+#[test]
+fn serializes_with_toml_spellings() {
+    let t = ok(
+        "[task]\nname = \"s\"\n[[objects]]\nname = \"b\"\nshape = \"bottle\"\nsize = [0.03, 0.1]\nmass = 0.3\npos = [0, 0, 1]\n[[steps]]\nkind = \"hold\"\nduration = 1\n",
+    );
+    let v = serde_json::to_value(&t).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(v["robot"]["body"], "g1_29dof");
+    assert_eq!(v["robot"]["end_effector"], "robotiq_2f85");
+    assert_eq!(v["objects"][0]["shape"]["shape"], "cylinder");
+    assert_eq!(v["objects"][0]["shape"]["radius"], 0.03);
+    assert_eq!(v["steps"][0]["kind"], "hold");
+    assert_eq!(v["steps"][0]["duration"], 1.0);
+}
