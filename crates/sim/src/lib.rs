@@ -1,0 +1,23 @@
+//! wbhold's simulation binding: the only crate that touches `mujoco-rs` (MuJoCo 3.17.0).
+//!
+//! - [`assets`]: locating the robot models and checking them against `models/assets.sha256`;
+//! - [`scene`]: composing G1 + two 2F-85 + task objects with MjSpec, exporting MJCF;
+//! - [`Sim`]: the running simulation, with name lookups done once at start-up.
+pub mod assets;
+mod error;
+pub mod scene;
+mod sim;
+
+pub use assets::Assets;
+pub use error::SimError;
+pub use sim::{GeomInfo, GeomKind, JointRef, MUJOCO_VERSION, SensorRef, Sim, check_mujoco_version};
+
+use wbhold_task::TaskFile;
+
+/// Composes and compiles the scene of a task, ready to step.
+pub fn build(assets: &Assets, task: &TaskFile) -> Result<Sim, SimError> {
+    check_mujoco_version()?;
+    let mut spec = scene::compose(assets, task)?;
+    let model = scene::compile(&mut spec)?;
+    Sim::new(model)
+}

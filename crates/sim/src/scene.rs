@@ -1,0 +1,523 @@
+//! Composing the wbhold scene with MuJoCo's model-editing API (MjSpec).
+//!
+//! menagerie G1 (29 DoF) + a Robotiq 2F-85 on each `*_wrist_yaw_link` (the G1's visual rubber
+//! hand is dropped), pinch sites, torque-motor actuators with the G1's torque limits, touch
+//! sensors on site zones, a floor, the task's objects and static props.
+use crate::{Assets, SimError};
+use mujoco_rs::prelude::*;
+use mujoco_rs::wrappers::mj_editing::{MjsBody, MjsSite};
+use mujoco_rs::wrappers::mj_model::{MjtGeomBase, MjtObjBase};
+use std::path::Path;
+use wbhold_task::{PropKind, Shape, TaskFile};
+
+/// Where the pinch point sits on each wrist_yaw_link (+x, metres): the 2F-85's mount offset
+/// (0.0415, where menagerie puts the rubber hand) plus its base_mount→pinch distance
+/// (0.007 + 0.0038 + 0.145).
+pub const PINCH_OFFSET_X: f64 = 0.0415 + 0.007 + 0.0038 + 0.145;
+/// Gripper mount on the wrist: +x offset, and the rotation that takes the gripper's approach
+/// axis (+z) to the wrist's +x with the fingers closing along the wrist's y axis.
+const GRIPPER_MOUNT_POS: [f64; 3] = [0.0415, 0.0, 0.0];
+const GRIPPER_MOUNT_QUAT: [f64; 4] = [0.5, 0.5, 0.5, 0.5];
+
+/// Arms of the robot, in the order used everywhere.
+pub const SIDES: [&str; 2] = ["left", "right"];
+
+/// A touch zone: a box site enclosing (part of) a body's collision geometry, and the touch sensor
+/// reading the normal force of the contacts inside it.
+#[derive(Debug, Clone, Copy)]
+pub struct TouchZone {
+    /// Sensor name (`touch_<zone>`); the site is `<zone>_touch_site`.
+    pub sensor: &'static str,
+    pub body: &'static str,
+    /// Keep only the part of the body with y > 0 (`Some(true)`) or y < 0 (`Some(false)`).
+    pub lateral: Option<bool>,
+}
+
+/// The touch zones of the paper's Fig. 1b: lateral torso, upper arms, forearms, wrists, pads.
+pub const TOUCH_ZONES: [TouchZone; 12] = [
+    TouchZone {
+        sensor: "touch_torso_left",
+        body: "torso_link",
+        lateral: Some(true),
+    },
+    TouchZone {
+        sensor: "touch_torso_right",
+        body: "torso_link",
+        lateral: Some(false),
+    },
+    TouchZone {
+        sensor: "touch_left_upper_arm",
+        body: "left_shoulder_yaw_link",
+        lateral: None,
+    },
+    TouchZone {
+        sensor: "touch_right_upper_arm",
+        body: "right_shoulder_yaw_link",
+        lateral: None,
+    },
+    TouchZone {
+        sensor: "touch_left_forearm",
+        body: "left_elbow_link",
+        lateral: None,
+    },
+    TouchZone {
+        sensor: "touch_right_forearm",
+        body: "right_elbow_link",
+        lateral: None,
+    },
+    TouchZone {
+        sensor: "touch_left_wrist",
+        body: "left_wrist_yaw_link",
+        lateral: None,
+    },
+    TouchZone {
+        sensor: "touch_right_wrist",
+        body: "right_wrist_yaw_link",
+        lateral: None,
+    },
+    TouchZone {
+        sensor: "touch_left_gripper_left_pad",
+        body: "left_gripper_left_pad",
+        lateral: None,
+    },
+    TouchZone {
+        sensor: "touch_left_gripper_right_pad",
+        body: "left_gripper_right_pad",
+        lateral: None,
+    },
+    TouchZone {
+        sensor: "touch_right_gripper_left_pad",
+        body: "right_gripper_left_pad",
+        lateral: None,
+    },
+    TouchZone {
+        sensor: "touch_right_gripper_right_pad",
+        body: "right_gripper_right_pad",
+        lateral: None,
+    },
+];
+
+/// Margin added around a touch zone's geometry (m), so contacts on the surface are inside.
+const TOUCH_MARGIN: f64 = 0.006;
+/// Upper edge of the lateral torso zones in the torso frame (the shoulder joints sit at 0.248).
+const LATERAL_TOP_Z: f64 = 0.22;
+
+/// Builds the composed scene for a task. The returned spec compiles with [`compile`].
+pub fn compose(assets: &Assets, task: &TaskFile) -> Result<MjSpec, SimError> {
+    let g1_dir = assets.verified_dir("unitree_g1/")?;
+    let gripper_dir = assets.verified_dir("robotiq_2f85/")?;
+    let mut spec = load_spec(&g1_dir.join("g1.xml"))?;
+    spec.set_modelname("wbhold_g1_2f85");
+
+    {
+        // The 2F-85 needs an elliptic cone and impratio 10 for stable grasps (its own scene sets
+        // them); setting them before attaching avoids an attach conflict.
+        let opt = spec.option_mut();
+        opt.timestep = task.sim.timestep;
+        opt.cone = mujoco_rs::mujoco_c::mjtCone::mjCONE_ELLIPTIC as i32;
+        opt.impratio = 10.0;
+        opt.integrator = mujoco_rs::mujoco_c::mjtIntegrator::mjINT_IMPLICITFAST as i32;
+    }
+    drop_rubber_hands(&mut spec)?;
+    delete_all_keys(&mut spec)?;
+    for side in SIDES {
+        let mut gripper = load_spec(&gripper_dir.join("2f85.xml"))?;
+        let wrist_name = format!("{side}_wrist_yaw_link");
+        let wrist = body_mut(&mut spec, &wrist_name)?;
+        let frame = wrist.add_frame();
+        frame
+            .with_pos(GRIPPER_MOUNT_POS)
+            .with_quat(GRIPPER_MOUNT_QUAT);
+        frame
+            .attach_by_deep_copy(&mut gripper, &format!("{side}_gripper_"), "")
+            .map_err(|e| SimError::spec(format!("attaching the 2F-85 to {wrist_name}"), e))?;
+        let wrist = body_mut(&mut spec, &wrist_name)?;
+        let site = wrist.add_site();
+        site.with_pos([PINCH_OFFSET_X, 0.0, 0.0])
+            .with_size([0.006, 0.0, 0.0])
+            .with_rgba([0.9, 0.1, 0.1, 1.0]);
+        site.set_group(4);
+        site.set_name(&format!("{side}_pinch"))
+            .map_err(|e| SimError::spec("naming the pinch site", e))?;
+    }
+    motorize_g1(&mut spec)?;
+    add_floor_and_lights(&mut spec)?;
+    add_objects(&mut spec, task)?;
+    add_props(&mut spec, task)?;
+    add_touch_sensors(&mut spec)?;
+    Ok(spec)
+}
+
+/// Compiles a composed spec.
+pub fn compile(spec: &mut MjSpec) -> Result<MjModel, SimError> {
+    spec.compile()
+        .map_err(|e| SimError::Compile(format!("{e}")))
+}
+
+/// Writes the composed model as MJCF (mj_saveXML) that MuJoCo's viewer and Python bindings load.
+/// Mesh files are absolute paths into the asset folder.
+pub fn save_xml(spec: &mut MjSpec, path: &Path) -> Result<(), SimError> {
+    // mj_saveXML needs a compiled spec.
+    compile(spec)?;
+    spec.save_xml(path)
+        .map_err(|e| SimError::spec(format!("saving {}", path.display()), e))
+}
+
+fn load_spec(path: &Path) -> Result<MjSpec, SimError> {
+    let mut spec = MjSpec::from_xml(path)
+        .map_err(|e| SimError::spec(format!("loading {}", path.display()), e))?;
+    // Make mesh paths absolute so the spec compiles (and saves) independently of where it came
+    // from, also after it is attached into another spec.
+    let base = path.parent().unwrap_or(Path::new("."));
+    let meshdir = base.join(spec.compiler().meshdir());
+    for mesh in spec.mesh_iter_mut() {
+        let file = mesh.file().to_string();
+        if !file.is_empty() && !Path::new(&file).is_absolute() {
+            let abs = meshdir.join(&file);
+            let abs = abs.canonicalize().unwrap_or(abs);
+            mesh.set_file(&abs.to_string_lossy());
+        }
+    }
+    spec.compiler_mut().set_meshdir("");
+    Ok(spec)
+}
+
+fn body_mut<'a>(spec: &'a mut MjSpec, name: &str) -> Result<&'a mut MjsBody, SimError> {
+    spec.body_mut(name).ok_or_else(|| SimError::MissingName {
+        kind: "body",
+        name: name.to_string(),
+    })
+}
+
+fn drop_rubber_hands(spec: &mut MjSpec) -> Result<(), SimError> {
+    loop {
+        let Some(geom) = spec
+            .geom_iter_mut()
+            .find(|g| g.meshname().ends_with("_rubber_hand"))
+        else {
+            break;
+        };
+        // SAFETY: the handle is live and deleted once; no other handle is kept.
+        unsafe { geom.delete() }.map_err(|e| SimError::spec("dropping the rubber hand", e))?;
+    }
+    for name in ["left_rubber_hand", "right_rubber_hand"] {
+        if let Some(mesh) = spec.mesh_mut(name) {
+            // SAFETY: as above.
+            unsafe { mesh.delete() }.map_err(|e| SimError::spec("dropping a hand mesh", e))?;
+        }
+    }
+    Ok(())
+}
+
+fn delete_all_keys(spec: &mut MjSpec) -> Result<(), SimError> {
+    // The G1's `stand` keyframe has the bare robot's qpos size; wbhold sets the initial state.
+    while let Some(key) = spec.key_iter_mut().next() {
+        // SAFETY: the handle is live and deleted once.
+        unsafe { key.delete() }.map_err(|e| SimError::spec("deleting keyframes", e))?;
+    }
+    Ok(())
+}
+
+/// Turns the G1's position actuators into torque motors: ctrl = N·m, range = the joint's limit.
+fn motorize_g1(spec: &mut MjSpec) -> Result<(), SimError> {
+    let mut ranges = Vec::new();
+    for act in spec.actuator_iter() {
+        let target = act.target().to_string();
+        if target.contains("_gripper_") {
+            continue;
+        }
+        let joint = spec.joint(&target).ok_or_else(|| SimError::MissingName {
+            kind: "joint",
+            name: target.clone(),
+        })?;
+        ranges.push((act.name().to_string(), *joint.actfrcrange()));
+    }
+    for (name, range) in ranges {
+        let Some(act) = spec.actuator_mut(&name) else {
+            continue;
+        };
+        act.set_to_motor();
+        act.set_inheritrange(0.0);
+        *act.gainprm_mut() = [0.0; 10];
+        act.gainprm_mut()[0] = 1.0;
+        *act.biasprm_mut() = [0.0; 10];
+        *act.ctrlrange_mut() = range;
+        act.set_ctrllimited(mujoco_rs::mujoco_c::mjtLimited::mjLIMITED_TRUE);
+    }
+    Ok(())
+}
+
+fn add_floor_and_lights(spec: &mut MjSpec) -> Result<(), SimError> {
+    let world = spec.world_body_mut();
+    let floor = world.add_geom();
+    floor
+        .with_size([0.0, 0.0, 0.05])
+        .with_rgba([0.35, 0.4, 0.45, 1.0]);
+    floor.set_type(MjtGeomBase::mjGEOM_PLANE);
+    floor
+        .set_name("floor")
+        .map_err(|e| SimError::spec("floor", e))?;
+    let light = world.add_light();
+    light.with_pos([0.0, 0.0, 4.0]).with_dir([0.0, 0.0, -1.0]);
+    Ok(())
+}
+
+fn yaw_quat(yaw_deg: f64) -> [f64; 4] {
+    let h = yaw_deg.to_radians() * 0.5;
+    [h.cos(), 0.0, 0.0, h.sin()]
+}
+
+fn add_objects(spec: &mut MjSpec, task: &TaskFile) -> Result<(), SimError> {
+    for obj in &task.objects {
+        let world = spec.world_body_mut();
+        let body = world.add_body();
+        body.with_pos(obj.pos).with_quat(yaw_quat(obj.yaw_deg));
+        body.set_name(&obj.name)
+            .map_err(|e| SimError::spec(format!("object `{}`", obj.name), e))?;
+        body.add_free_joint()
+            .set_name(&format!("{}_free", obj.name))
+            .map_err(|e| SimError::spec(format!("object `{}`", obj.name), e))?;
+        let geom = body.add_geom();
+        let (ty, size) = match obj.shape {
+            Shape::Box { half_size } => (MjtGeomBase::mjGEOM_BOX, half_size),
+            Shape::Cylinder {
+                radius,
+                half_height,
+            } => (MjtGeomBase::mjGEOM_CYLINDER, [radius, half_height, 0.0]),
+            Shape::Sphere { radius } => (MjtGeomBase::mjGEOM_SPHERE, [radius, 0.0, 0.0]),
+        };
+        geom.set_type(ty);
+        geom.with_size(size)
+            .with_rgba(obj.rgba)
+            .with_friction(obj.friction);
+        geom.set_mass(obj.mass);
+        geom.set_condim(4);
+        geom.set_name(&format!("{}_geom", obj.name))
+            .map_err(|e| SimError::spec(format!("object `{}`", obj.name), e))?;
+    }
+    Ok(())
+}
+
+/// Adds a static box geom to the world body.
+fn static_box(
+    spec: &mut MjSpec,
+    name: String,
+    pos: [f64; 3],
+    quat: [f64; 4],
+    half: [f64; 3],
+    rgba: [f32; 4],
+) -> Result<(), SimError> {
+    let geom = spec.world_body_mut().add_geom();
+    geom.set_type(MjtGeomBase::mjGEOM_BOX);
+    geom.with_pos(pos)
+        .with_quat(quat)
+        .with_size(half)
+        .with_rgba(rgba);
+    geom.set_name(&name)
+        .map_err(|e| SimError::spec(name.clone(), e))
+}
+
+fn rotate_yaw(yaw_deg: f64, v: [f64; 3]) -> [f64; 3] {
+    let (s, c) = yaw_deg.to_radians().sin_cos();
+    [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]]
+}
+
+fn add_props(spec: &mut MjSpec, task: &TaskFile) -> Result<(), SimError> {
+    for prop in &task.props {
+        let q = yaw_quat(prop.yaw_deg);
+        let at = |local: [f64; 3]| {
+            let r = rotate_yaw(prop.yaw_deg, local);
+            [prop.pos[0] + r[0], prop.pos[1] + r[1], prop.pos[2] + r[2]]
+        };
+        match prop.kind {
+            PropKind::Table { half_size: h } => {
+                // pos is the centre of the top surface; four legs reach the floor.
+                static_box(
+                    spec,
+                    format!("{}_top", prop.name),
+                    at([0.0, 0.0, -h[2]]),
+                    q,
+                    h,
+                    prop.rgba,
+                )?;
+                let leg_h = ((prop.pos[2] - 2.0 * h[2]) * 0.5).max(0.0);
+                if leg_h > 0.0 {
+                    let leg = [0.025, 0.025, leg_h];
+                    for (i, (sx, sy)) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+                        .into_iter()
+                        .enumerate()
+                    {
+                        let local = [sx * (h[0] - 0.04), sy * (h[1] - 0.04), -2.0 * h[2] - leg_h];
+                        static_box(
+                            spec,
+                            format!("{}_leg{i}", prop.name),
+                            at(local),
+                            q,
+                            leg,
+                            prop.rgba,
+                        )?;
+                    }
+                }
+            }
+            PropKind::Container { half_size: h, wall } => {
+                // pos is the centre of the floor's underside (where the container rests); the
+                // walls rise 2·hz from there.
+                let t = wall * 0.5;
+                static_box(
+                    spec,
+                    format!("{}_floor", prop.name),
+                    at([0.0, 0.0, t]),
+                    q,
+                    [h[0], h[1], t],
+                    prop.rgba,
+                )?;
+                let walls = [
+                    ("wall_px", [h[0] - t, 0.0, h[2]], [t, h[1], h[2]]),
+                    ("wall_nx", [-(h[0] - t), 0.0, h[2]], [t, h[1], h[2]]),
+                    ("wall_py", [0.0, h[1] - t, h[2]], [h[0], t, h[2]]),
+                    ("wall_ny", [0.0, -(h[1] - t), h[2]], [h[0], t, h[2]]),
+                ];
+                for (suffix, local, half) in walls {
+                    static_box(
+                        spec,
+                        format!("{}_{suffix}", prop.name),
+                        at(local),
+                        q,
+                        half,
+                        prop.rgba,
+                    )?;
+                }
+            }
+            PropKind::Block { half_size: h } => {
+                static_box(
+                    spec,
+                    format!("{}_block", prop.name),
+                    prop.pos,
+                    q,
+                    h,
+                    prop.rgba,
+                )?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Axis-aligned box (centre, half size) in a body's frame around its collision geoms.
+fn body_collision_box(
+    model: &MjModel,
+    body: usize,
+    lateral: Option<bool>,
+) -> Option<([f64; 3], [f64; 3])> {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for g in 0..model.ffi().ngeom as usize {
+        if model.geom_bodyid()[g] as usize != body {
+            continue;
+        }
+        if model.geom_contype()[g] == 0 && model.geom_conaffinity()[g] == 0 {
+            continue;
+        }
+        let aabb = model.geom_aabb()[g];
+        let pos = model.geom_pos()[g];
+        let q = model.geom_quat()[g];
+        // The 8 corners of the geom-frame box, taken to the body frame.
+        for corner in 0..8 {
+            let mut p = [0.0; 3];
+            for k in 0..3 {
+                let sign = if corner >> k & 1 == 1 { 1.0 } else { -1.0 };
+                p[k] = aabb[k] + sign * aabb[3 + k];
+            }
+            let p = quat_rotate(q, p);
+            for k in 0..3 {
+                let v = p[k] + pos[k];
+                lo[k] = lo[k].min(v);
+                hi[k] = hi[k].max(v);
+            }
+        }
+    }
+    if !lo[0].is_finite() {
+        return None;
+    }
+    // Lateral zones keep the outer side of the body (|y| above 30 % of its half width) below
+    // the shoulders, where an object held against the torso side touches it.
+    match lateral {
+        Some(true) => {
+            lo[1] = lo[1].max(0.3 * hi[1]);
+            hi[2] = hi[2].min(LATERAL_TOP_Z);
+        }
+        Some(false) => {
+            hi[1] = hi[1].min(0.3 * lo[1]);
+            hi[2] = hi[2].min(LATERAL_TOP_Z);
+        }
+        None => {}
+    }
+    let c = [
+        (lo[0] + hi[0]) * 0.5,
+        (lo[1] + hi[1]) * 0.5,
+        (lo[2] + hi[2]) * 0.5,
+    ];
+    let h = [
+        (hi[0] - lo[0]) * 0.5 + TOUCH_MARGIN,
+        (hi[1] - lo[1]) * 0.5 + TOUCH_MARGIN,
+        (hi[2] - lo[2]) * 0.5 + TOUCH_MARGIN,
+    ];
+    Some((c, h))
+}
+
+/// Rotates v by the unit quaternion q (w, x, y, z).
+pub fn quat_rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
+    let [w, x, y, z] = q;
+    let t = [
+        2.0 * (y * v[2] - z * v[1]),
+        2.0 * (z * v[0] - x * v[2]),
+        2.0 * (x * v[1] - y * v[0]),
+    ];
+    [
+        v[0] + w * t[0] + (y * t[2] - z * t[1]),
+        v[1] + w * t[1] + (z * t[0] - x * t[2]),
+        v[2] + w * t[2] + (x * t[1] - y * t[0]),
+    ]
+}
+
+/// Sizes each touch zone from the compiled collision geometry, then adds its site and sensor.
+fn add_touch_sensors(spec: &mut MjSpec) -> Result<(), SimError> {
+    let model = compile(spec)?;
+    let mut zones = Vec::new();
+    for zone in TOUCH_ZONES {
+        let body = model
+            .name_to_id(MjtObjBase::mjOBJ_BODY, zone.body)
+            .ok_or_else(|| SimError::MissingName {
+                kind: "body",
+                name: zone.body.to_string(),
+            })?;
+        let (c, h) = body_collision_box(&model, body, zone.lateral).ok_or_else(|| {
+            SimError::Other(format!(
+                "touch zone {}: body {} has no collision geometry",
+                zone.sensor, zone.body
+            ))
+        })?;
+        zones.push((zone, c, h));
+    }
+    drop(model);
+    for (zone, c, h) in zones {
+        let site_name = format!("{}_site", zone.sensor);
+        let body = body_mut(spec, zone.body)?;
+        let site: &mut MjsSite = body.add_site();
+        site.set_type(MjtGeomBase::mjGEOM_BOX);
+        site.with_pos(c)
+            .with_size(h)
+            .with_rgba([1.0, 0.2, 0.2, 0.3]);
+        site.set_group(4);
+        site.set_name(&site_name)
+            .map_err(|e| SimError::spec(format!("site {site_name}"), e))?;
+        let sensor = spec.add_sensor();
+        sensor.set_type(mujoco_rs::mujoco_c::mjtSensor::mjSENS_TOUCH);
+        sensor.set_objtype(MjtObjBase::mjOBJ_SITE);
+        sensor.set_objname(&site_name);
+        sensor
+            .set_name(zone.sensor)
+            .map_err(|e| SimError::spec(format!("sensor {}", zone.sensor), e))?;
+    }
+    Ok(())
+}
