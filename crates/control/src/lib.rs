@@ -1,0 +1,267 @@
+//! wbhold control loops.
+//!
+//! - [`JointGroup`]: named joints resolved once at start-up to qpos/dof/actuator indices;
+//! - [`StandingController`]: the lower-body standing controller (joint PD + centre-of-mass
+//!   balance through the ankles), the default locomotion mode and the fallback of the policies;
+//! - [`UpperBodyPd`]: waist + arms held by PD with gravity compensation;
+//! - [`Grippers`]: 2F-85 position commands;
+//! - [`WholeBody`]: all of the above writing one torque command per tick.
+//!
+//! Controllers read the simulation between `Sim::step1` and `Sim::step2` (kinematics, CoM and
+//! bias forces are then those of the current state) and write into a caller-owned command
+//! buffer of length `nu`. Nothing here allocates per tick.
+use wbhold_sim::{Sim, SimError};
+
+mod standing;
+pub use standing::{StandConfig, StandingController};
+
+/// Errors of the control crate.
+#[derive(Debug, thiserror::Error)]
+pub enum ControlError {
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error("controller configuration: {0}")]
+    Config(String),
+}
+
+/// The G1's 12 leg joints, left then right: hip pitch/roll/yaw, knee, ankle pitch/roll.
+pub const G1_LEG_JOINTS: [&str; 12] = [
+    "left_hip_pitch_joint",
+    "left_hip_roll_joint",
+    "left_hip_yaw_joint",
+    "left_knee_joint",
+    "left_ankle_pitch_joint",
+    "left_ankle_roll_joint",
+    "right_hip_pitch_joint",
+    "right_hip_roll_joint",
+    "right_hip_yaw_joint",
+    "right_knee_joint",
+    "right_ankle_pitch_joint",
+    "right_ankle_roll_joint",
+];
+
+/// The G1's 17 upper-body joints: waist yaw/roll/pitch, then 7 per arm (left, right).
+pub const G1_UPPER_JOINTS: [&str; 17] = [
+    "waist_yaw_joint",
+    "waist_roll_joint",
+    "waist_pitch_joint",
+    "left_shoulder_pitch_joint",
+    "left_shoulder_roll_joint",
+    "left_shoulder_yaw_joint",
+    "left_elbow_joint",
+    "left_wrist_roll_joint",
+    "left_wrist_pitch_joint",
+    "left_wrist_yaw_joint",
+    "right_shoulder_pitch_joint",
+    "right_shoulder_roll_joint",
+    "right_shoulder_yaw_joint",
+    "right_elbow_joint",
+    "right_wrist_roll_joint",
+    "right_wrist_pitch_joint",
+    "right_wrist_yaw_joint",
+];
+
+/// One actuated joint, resolved by name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointSlot {
+    pub name: String,
+    pub qpos: usize,
+    pub dof: usize,
+    pub actuator: usize,
+    /// Symmetric torque limit (N·m), from the actuator's control range.
+    pub tau_max: f64,
+}
+
+/// A set of actuated joints, looked up by name once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointGroup {
+    pub joints: Vec<JointSlot>,
+}
+
+impl JointGroup {
+    pub fn new(sim: &Sim, names: &[&str]) -> Result<JointGroup, ControlError> {
+        let mut joints = Vec::with_capacity(names.len());
+        for name in names {
+            let j = sim.joint(name)?;
+            let actuator = sim.actuator_for_joint(name)?;
+            let tau_max = sim
+                .ctrl_range(actuator)
+                .map(|r| r[0].abs().min(r[1].abs()))
+                .unwrap_or(j.force_range[1].abs());
+            joints.push(JointSlot {
+                name: name.to_string(),
+                qpos: j.qpos,
+                dof: j.dof,
+                actuator,
+                tau_max,
+            });
+        }
+        Ok(JointGroup { joints })
+    }
+
+    pub fn len(&self) -> usize {
+        self.joints.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.joints.is_empty()
+    }
+
+    /// Position of the i-th joint in the group.
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+
+    /// Reads the group's joint positions into `out`.
+    pub fn read_positions(&self, sim: &Sim, out: &mut [f64]) {
+        let q = sim.qpos();
+        for (o, j) in out.iter_mut().zip(&self.joints) {
+            *o = q[j.qpos];
+        }
+    }
+}
+
+/// Joint-space PD gains of one joint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gains {
+    pub kp: f64,
+    pub kd: f64,
+}
+
+/// Default upper-body PD gains (waist yaw/roll/pitch, shoulder ×3, elbow, wrist ×3), measured to
+/// hold the arms with little sag (`../shared/notes/homie-on-menagerie.md`).
+pub const UPPER_GAINS: [Gains; 17] = {
+    const W: Gains = Gains {
+        kp: 1000.0,
+        kd: 20.0,
+    };
+    const S: Gains = Gains {
+        kp: 600.0,
+        kd: 10.0,
+    };
+    const E: Gains = Gains { kp: 300.0, kd: 4.0 };
+    const R: Gains = Gains { kp: 60.0, kd: 1.5 };
+    [W, W, W, S, S, S, E, R, R, R, S, S, S, E, R, R, R]
+};
+
+/// Upper body held at joint targets by PD plus gravity (and Coriolis) compensation from the
+/// model's bias forces at the measured state.
+#[derive(Debug, Clone)]
+pub struct UpperBodyPd {
+    pub group: JointGroup,
+    pub gains: Vec<Gains>,
+    pub target: Vec<f64>,
+}
+
+impl UpperBodyPd {
+    pub fn new(sim: &Sim) -> Result<UpperBodyPd, ControlError> {
+        let group = JointGroup::new(sim, &G1_UPPER_JOINTS)?;
+        let mut target = vec![0.0; group.len()];
+        group.read_positions(sim, &mut target);
+        Ok(UpperBodyPd {
+            group,
+            gains: UPPER_GAINS.to_vec(),
+            target,
+        })
+    }
+
+    /// Writes the upper-body torques into `cmd` (indexed by actuator).
+    pub fn compute(&self, sim: &Sim, cmd: &mut [f64]) {
+        let (q, v, bias) = (sim.qpos(), sim.qvel(), sim.qfrc_bias());
+        for ((j, g), &qd) in self.group.joints.iter().zip(&self.gains).zip(&self.target) {
+            let tau = g.kp * (qd - q[j.qpos]) - g.kd * v[j.dof] + bias[j.dof];
+            cmd[j.actuator] = tau.clamp(-j.tau_max, j.tau_max);
+        }
+    }
+}
+
+/// The two 2F-85 grippers: ctrl 0 is open, 255 closed (menagerie's scaling).
+#[derive(Debug, Clone)]
+pub struct Grippers {
+    pub actuators: [usize; 2],
+    /// Closure command per side in [0, 1].
+    pub closure: [f64; 2],
+}
+
+impl Grippers {
+    pub fn new(sim: &Sim) -> Result<Grippers, ControlError> {
+        Ok(Grippers {
+            actuators: [
+                sim.actuator_id("left_gripper_fingers_actuator")?,
+                sim.actuator_id("right_gripper_fingers_actuator")?,
+            ],
+            closure: [0.0; 2],
+        })
+    }
+
+    pub fn compute(&self, cmd: &mut [f64]) {
+        for (a, c) in self.actuators.iter().zip(self.closure) {
+            cmd[*a] = 255.0 * c.clamp(0.0, 1.0);
+        }
+    }
+}
+
+/// Standing legs + PD upper body + grippers.
+#[derive(Debug, Clone)]
+pub struct WholeBody {
+    pub legs: StandingController,
+    pub upper: UpperBodyPd,
+    pub grippers: Grippers,
+}
+
+impl WholeBody {
+    pub fn new(sim: &Sim, cfg: StandConfig) -> Result<WholeBody, ControlError> {
+        Ok(WholeBody {
+            legs: StandingController::new(sim, cfg)?,
+            upper: UpperBodyPd::new(sim)?,
+            grippers: Grippers::new(sim)?,
+        })
+    }
+
+    /// One control tick: fills `cmd` (length nu).
+    pub fn compute(&mut self, sim: &Sim, cmd: &mut [f64]) {
+        self.legs.compute(sim, cmd);
+        self.upper.compute(sim, cmd);
+        self.grippers.compute(cmd);
+    }
+}
+
+/// Puts the robot in a pose: joint angles by name, pelvis at `base_xy` and yaw, and lowers or
+/// raises it so the lowest foot contact point touches the floor (z = 0). Velocities are zeroed.
+pub fn place_robot(
+    sim: &mut Sim,
+    joints: &[(&str, f64)],
+    base_xy: [f64; 2],
+    base_yaw: f64,
+) -> Result<(), ControlError> {
+    let base = sim.free_joint_qpos("floating_base_joint")?;
+    for (name, value) in joints {
+        let j = sim.joint(name)?;
+        sim.qpos_mut()[j.qpos] = *value;
+    }
+    let (s, c) = (base_yaw * 0.5).sin_cos();
+    {
+        let q = sim.qpos_mut();
+        q[base] = base_xy[0];
+        q[base + 1] = base_xy[1];
+        q[base + 2] = 1.0;
+        q[base + 3..base + 7].copy_from_slice(&[c, 0.0, 0.0, s]);
+    }
+    sim.qvel_mut().iter_mut().for_each(|v| *v = 0.0);
+    sim.forward();
+    let mut lowest = f64::INFINITY;
+    for foot in ["left_ankle_roll_link", "right_ankle_roll_link"] {
+        let b = sim.body_id(foot)?;
+        for g in sim.collision_geoms(b) {
+            lowest = lowest.min(sim.geom_xpos(g)[2] - sim.geom_size(g)[0]);
+        }
+    }
+    if !lowest.is_finite() {
+        return Err(ControlError::Config(
+            "the feet have no collision geoms".into(),
+        ));
+    }
+    sim.qpos_mut()[base + 2] = 1.0 - lowest;
+    sim.forward();
+    Ok(())
+}
