@@ -1,0 +1,383 @@
+//! The writer thread: owns the MCAP writer and encodes every message.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, SyncSender};
+
+use foxglove::Encode;
+use foxglove::messages::{
+    FrameTransform, FrameTransforms, JointState, JointStates, Log, Quaternion, SceneUpdate,
+    Timestamp, Vector3, log::Level as FoxLevel,
+};
+use mcap::records::MessageHeader;
+
+use crate::scene::{self, WORLD_FRAME};
+use crate::{Event, Level, LogError, LogSetup, LogStats, Msg, Snapshot};
+
+/// Name of the MCAP metadata record holding the run description.
+pub(crate) const METADATA_NAME: &str = "wbhold";
+/// Schema name of the JSON `/touch` channel.
+pub(crate) const TOUCH_SCHEMA_NAME: &str = "wbhold.Touch";
+const TOUCH_SCHEMA: &str = r#"{
+  "title": "wbhold.Touch",
+  "description": "Touch sensor readings; force[i] belongs to names[i]",
+  "type": "object",
+  "properties": {
+    "time": {"type": "number", "description": "simulation time [s]"},
+    "names": {"type": "array", "items": {"type": "string"}},
+    "force": {"type": "array", "items": {"type": "number"}, "description": "normal force [N]"}
+  },
+  "required": ["time", "names", "force"]
+}"#;
+const BUF_WRITER_CAPACITY: usize = 256 * 1024;
+
+#[derive(Debug, Clone, Copy)]
+enum Topic {
+    Tf = 0,
+    Scene = 1,
+    Joints = 2,
+    Touch = 3,
+    Events = 4,
+}
+
+pub(crate) struct WriterState {
+    path: PathBuf,
+    writer: mcap::Writer<BufWriter<File>>,
+    epoch_ns: u64,
+    /// MCAP channel id per [`Topic`].
+    channels: [u16; 5],
+    /// Next sequence number per [`Topic`].
+    sequence: [u32; 5],
+    tf: FrameTransforms,
+    joints: JointStates,
+    log: Log,
+    /// Written (and then dropped) right before the first message.
+    scene: Option<SceneUpdate>,
+    /// JSON array of the touch sensor names, escaped once.
+    touch_names_json: String,
+    json: String,
+    buf: Vec<u8>,
+    last_snapshot_ns: u64,
+    last_event_ns: u64,
+    snapshots: u64,
+    events: u64,
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> LogError + '_ {
+    move |source| LogError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn mcap_err(path: &Path) -> impl FnOnce(mcap::McapError) -> LogError + '_ {
+    move |source| LogError::Mcap {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Nanoseconds since the Unix epoch as a foxglove timestamp (saturating in 2106).
+fn timestamp(ns: u64) -> Timestamp {
+    let sec = ns / 1_000_000_000;
+    let nsec = (ns % 1_000_000_000) as u32;
+    u32::try_from(sec)
+        .ok()
+        .and_then(|sec| Timestamp::new_checked(sec, nsec))
+        .unwrap_or(Timestamp::MAX)
+}
+
+/// Appends `v` as a JSON number (`null` if not finite).
+fn push_json_number(out: &mut String, v: f64) {
+    if v.is_finite() {
+        // Debug formatting is the shortest round-trip form and valid JSON (e.g. 1e-7, 0.5).
+        let _ = write!(out, "{v:?}");
+    } else {
+        out.push_str("null");
+    }
+}
+
+fn encode<M: Encode>(msg: &M, what: &'static str, buf: &mut Vec<u8>) -> Result<(), LogError> {
+    buf.clear();
+    msg.encode(buf).map_err(|e| LogError::Encode {
+        what,
+        message: e.to_string(),
+    })
+}
+
+impl WriterState {
+    /// Opens the file and writes header, schemas, channels and metadata (on the caller's
+    /// thread, so that setup errors surface from `McapLogger::create`).
+    pub(crate) fn open(path: &Path, setup: LogSetup) -> Result<WriterState, LogError> {
+        let frames = scene::frame_names(&setup.bodies);
+        let scene = scene::build_scene(&setup.geoms, &frames)?;
+        let joint_names = scene::unique_names(&setup.joints, "joint");
+        let touch_names = scene::unique_names(&setup.touch_sensors, "touch");
+        let touch_names_json =
+            serde_json::to_string(&touch_names).map_err(|e| LogError::Encode {
+                what: "touch sensor names",
+                message: e.to_string(),
+            })?;
+
+        if let Some(parent) = path.parent()
+            && !parent.as_os_str().is_empty()
+        {
+            std::fs::create_dir_all(parent).map_err(io_err(parent))?;
+        }
+        let file = File::create(path).map_err(io_err(path))?;
+        let options = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            // The writer thread is already off the simulation thread; on small machines
+            // extra zstd workers would only compete with the simulation.
+            .compression_threads(0)
+            .library(format!(
+                "wbhold-log/{} {}",
+                env!("CARGO_PKG_VERSION"),
+                mcap::LIBRARY_IDENTIFIER
+            ));
+        let mut writer = options
+            .create(BufWriter::with_capacity(BUF_WRITER_CAPACITY, file))
+            .map_err(mcap_err(path))?;
+
+        let mut channels = [0u16; 5];
+        let protobuf_schemas = [
+            (Topic::Tf, "/tf", FrameTransforms::get_schema()),
+            (Topic::Scene, "/scene", SceneUpdate::get_schema()),
+            (Topic::Joints, "/joint_states", JointStates::get_schema()),
+            (Topic::Events, "/events", Log::get_schema()),
+        ];
+        for (topic, name, schema) in protobuf_schemas {
+            let schema = schema.ok_or_else(|| {
+                LogError::InvalidSetup(format!("foxglove provides no schema for {name}"))
+            })?;
+            let schema_id = writer
+                .add_schema(&schema.name, &schema.encoding, &schema.data)
+                .map_err(mcap_err(path))?;
+            channels[topic as usize] = writer
+                .add_channel(schema_id, name, "protobuf", &BTreeMap::new())
+                .map_err(mcap_err(path))?;
+        }
+        let touch_schema = writer
+            .add_schema(TOUCH_SCHEMA_NAME, "jsonschema", TOUCH_SCHEMA.as_bytes())
+            .map_err(mcap_err(path))?;
+        channels[Topic::Touch as usize] = writer
+            .add_channel(touch_schema, "/touch", "json", &BTreeMap::new())
+            .map_err(mcap_err(path))?;
+
+        let mut metadata = BTreeMap::new();
+        metadata.insert("task".to_string(), setup.task.clone());
+        metadata.insert("epoch_ns".to_string(), setup.epoch_ns.to_string());
+        metadata.extend(setup.metadata.iter().cloned());
+        writer
+            .write_metadata(&mcap::records::Metadata {
+                name: METADATA_NAME.to_string(),
+                metadata,
+            })
+            .map_err(mcap_err(path))?;
+
+        let tf = FrameTransforms {
+            transforms: frames
+                .iter()
+                .skip(1)
+                .map(|child| FrameTransform {
+                    timestamp: None,
+                    parent_frame_id: WORLD_FRAME.to_string(),
+                    child_frame_id: child.clone(),
+                    translation: None,
+                    rotation: None,
+                })
+                .collect(),
+        };
+        let joints = JointStates {
+            timestamp: None,
+            joints: joint_names
+                .into_iter()
+                .map(|name| JointState {
+                    name,
+                    ..Default::default()
+                })
+                .collect(),
+        };
+
+        Ok(WriterState {
+            path: path.to_path_buf(),
+            writer,
+            epoch_ns: setup.epoch_ns,
+            channels,
+            sequence: [0; 5],
+            tf,
+            joints,
+            log: Log::default(),
+            scene: Some(scene),
+            touch_names_json,
+            json: String::new(),
+            buf: Vec::new(),
+            last_snapshot_ns: 0,
+            last_event_ns: 0,
+            snapshots: 0,
+            events: 0,
+        })
+    }
+
+    /// The writer thread's body: writes messages until every sender is gone, then closes
+    /// the file. On error it returns at once (the MCAP writer's own drop still tries to
+    /// close the file), which makes the next `log`/`event` call report the error.
+    pub(crate) fn run(
+        mut self,
+        rx: Receiver<Msg>,
+        recycle: SyncSender<Snapshot>,
+    ) -> Result<LogStats, LogError> {
+        while let Ok(msg) = rx.recv() {
+            match msg {
+                Msg::Snapshot(snap) => {
+                    self.write_snapshot(&snap)?;
+                    crate::recycle(&recycle, snap);
+                }
+                Msg::Event(ev) => self.write_event(&ev)?,
+            }
+        }
+        drop(rx);
+        self.finish()
+    }
+
+    /// `epoch_ns + round(time * 1e9)`, at least 1, and never below `last`.
+    fn stamp(&self, time: f64, last: u64) -> u64 {
+        let offset = if time.is_finite() && time > 0.0 {
+            // `as` saturates for huge values.
+            (time * 1e9).round() as u64
+        } else {
+            0
+        };
+        self.epoch_ns.saturating_add(offset).max(last).max(1)
+    }
+
+    fn write_buf(&mut self, topic: Topic, log_time: u64) -> Result<(), LogError> {
+        let i = topic as usize;
+        self.sequence[i] = self.sequence[i].wrapping_add(1);
+        let header = MessageHeader {
+            channel_id: self.channels[i],
+            sequence: self.sequence[i],
+            log_time,
+            publish_time: log_time,
+        };
+        self.writer
+            .write_to_known_channel(&header, &self.buf)
+            .map_err(mcap_err(&self.path))
+    }
+
+    fn ensure_scene(&mut self, ns: u64) -> Result<(), LogError> {
+        if let Some(mut scene) = self.scene.take() {
+            let ts = Some(timestamp(ns));
+            for entity in &mut scene.entities {
+                entity.timestamp = ts;
+            }
+            encode(&scene, "/scene", &mut self.buf)?;
+            self.write_buf(Topic::Scene, ns)?;
+        }
+        Ok(())
+    }
+
+    fn write_snapshot(&mut self, snap: &Snapshot) -> Result<(), LogError> {
+        let ns = self.stamp(snap.time, self.last_snapshot_ns);
+        self.last_snapshot_ns = ns;
+        self.ensure_scene(ns)?;
+        let ts = Some(timestamp(ns));
+
+        let poses = snap.body_pos.iter().zip(&snap.body_quat).skip(1);
+        for (tf, (p, q)) in self.tf.transforms.iter_mut().zip(poses) {
+            tf.timestamp = ts;
+            tf.translation = Some(Vector3 {
+                x: p[0],
+                y: p[1],
+                z: p[2],
+            });
+            tf.rotation = Some(Quaternion {
+                x: q[1],
+                y: q[2],
+                z: q[3],
+                w: q[0],
+            });
+        }
+        encode(&self.tf, "/tf", &mut self.buf)?;
+        self.write_buf(Topic::Tf, ns)?;
+
+        self.joints.timestamp = ts;
+        let values = snap
+            .joint_pos
+            .iter()
+            .zip(&snap.joint_vel)
+            .zip(&snap.joint_torque);
+        for (joint, ((p, v), t)) in self.joints.joints.iter_mut().zip(values) {
+            joint.position = Some(*p);
+            joint.velocity = Some(*v);
+            joint.effort = Some(*t);
+        }
+        encode(&self.joints, "/joint_states", &mut self.buf)?;
+        self.write_buf(Topic::Joints, ns)?;
+
+        self.json.clear();
+        self.json.push_str("{\"time\":");
+        push_json_number(&mut self.json, snap.time);
+        self.json.push_str(",\"names\":");
+        self.json.push_str(&self.touch_names_json);
+        self.json.push_str(",\"force\":[");
+        for (i, f) in snap.touch.iter().enumerate() {
+            if i > 0 {
+                self.json.push(',');
+            }
+            push_json_number(&mut self.json, *f);
+        }
+        self.json.push_str("]}");
+        self.buf.clear();
+        self.buf.extend_from_slice(self.json.as_bytes());
+        self.write_buf(Topic::Touch, ns)?;
+
+        self.snapshots += 1;
+        Ok(())
+    }
+
+    fn write_event(&mut self, ev: &Event) -> Result<(), LogError> {
+        let ns = self.stamp(ev.time, self.last_event_ns);
+        self.last_event_ns = ns;
+        self.ensure_scene(ns)?;
+        self.log.timestamp = Some(timestamp(ns));
+        self.log.level = match ev.level {
+            Level::Info => FoxLevel::Info,
+            Level::Warning => FoxLevel::Warning,
+            Level::Error => FoxLevel::Error,
+        } as i32;
+        self.log.name.clone_from(&ev.name);
+        self.log.message.clone_from(&ev.message);
+        encode(&self.log, "/events", &mut self.buf)?;
+        self.write_buf(Topic::Events, ns)?;
+        self.events += 1;
+        Ok(())
+    }
+
+    fn finish(mut self) -> Result<LogStats, LogError> {
+        // A run that logged nothing still gets its scene, so every topic is present.
+        self.ensure_scene(self.epoch_ns.max(1))?;
+        let summary = self.writer.finish().map_err(mcap_err(&self.path))?;
+        let messages = summary.stats.map_or(0, |s| s.message_count);
+        let file = self
+            .writer
+            .into_inner()
+            .into_inner()
+            .map_err(|e| LogError::Io {
+                path: self.path.clone(),
+                source: e.into_error(),
+            })?;
+        file.sync_all().map_err(io_err(&self.path))?;
+        let bytes = file.metadata().map_err(io_err(&self.path))?.len();
+        Ok(LogStats {
+            path: self.path,
+            messages,
+            snapshots: self.snapshots,
+            events: self.events,
+            bytes,
+        })
+    }
+}

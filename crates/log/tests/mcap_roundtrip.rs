@@ -1,0 +1,478 @@
+//! Writes synthetic runs and reads them back with the `mcap` crate (and the Python validator).
+
+mod common;
+
+use common::{DT, T0, TOPICS};
+use foxglove::messages::{FrameTransforms, JointStates, Log, SceneUpdate, log::Level as FoxLevel};
+use prost::Message as _;
+use wbhold_log::{DEFAULT_EPOCH_NS, LogError, McapLogger, Snapshot};
+
+const SNAPSHOTS: usize = 200;
+const EVENTS: usize = 3;
+
+fn ns(time: f64) -> u64 {
+    DEFAULT_EPOCH_NS + (time * 1e9).round() as u64
+}
+
+fn stamp_ns(ts: Option<foxglove::messages::Timestamp>) -> u64 {
+    let ts = ts.expect("timestamp set");
+    u64::from(ts.sec()) * 1_000_000_000 + u64::from(ts.nsec())
+}
+
+fn write_full_run(name: &str) -> (std::path::PathBuf, wbhold_log::LogStats) {
+    let path = common::tmp_path(name);
+    let mut logger = McapLogger::create(&path, common::setup()).expect("create");
+    common::log_run(&mut logger, SNAPSHOTS, true);
+    let stats = logger.finish().expect("finish");
+    (path, stats)
+}
+
+#[test]
+fn full_run_round_trips() {
+    let (path, stats) = write_full_run("roundtrip.mcap");
+    let bytes = std::fs::read(&path).expect("read file");
+
+    // LogStats.
+    let expected_messages = (3 * SNAPSHOTS + 1 + EVENTS) as u64;
+    assert_eq!(stats.path, path);
+    assert_eq!(stats.snapshots, SNAPSHOTS as u64);
+    assert_eq!(stats.events, EVENTS as u64);
+    assert_eq!(stats.messages, expected_messages);
+    assert_eq!(stats.bytes, bytes.len() as u64);
+
+    // Summary: statistics, chunk indexes, channels, metadata.
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary readable")
+        .expect("summary present");
+    let st = summary.stats.as_ref().expect("statistics");
+    assert_eq!(st.message_count, expected_messages);
+    assert_eq!(st.channel_count, 5);
+    assert_eq!(st.metadata_count, 1);
+    assert!(st.chunk_count >= 1);
+    assert_eq!(summary.chunk_indexes.len(), st.chunk_count as usize);
+    assert!(
+        summary
+            .chunk_indexes
+            .iter()
+            .all(|c| c.compression == "zstd"),
+        "chunks are zstd-compressed"
+    );
+    let mut topics: Vec<&str> = summary.channels.values().map(|c| &*c.topic).collect();
+    topics.sort_unstable();
+    let mut want = TOPICS.to_vec();
+    want.sort_unstable();
+    assert_eq!(topics, want);
+    for ch in summary.channels.values() {
+        let schema = ch.schema.as_ref().expect("every channel has a schema");
+        let (enc, schema_name) = match &*ch.topic {
+            "/tf" => ("protobuf", "foxglove.FrameTransforms"),
+            "/scene" => ("protobuf", "foxglove.SceneUpdate"),
+            "/joint_states" => ("protobuf", "foxglove.JointStates"),
+            "/events" => ("protobuf", "foxglove.Log"),
+            "/touch" => ("json", "wbhold.Touch"),
+            other => panic!("unexpected topic {other}"),
+        };
+        assert_eq!(ch.message_encoding, enc, "{}", ch.topic);
+        assert_eq!(schema.name, schema_name, "{}", ch.topic);
+        let count = st.channel_message_counts.get(&ch.id).copied();
+        let want = match &*ch.topic {
+            "/scene" => 1,
+            "/events" => EVENTS as u64,
+            _ => SNAPSHOTS as u64,
+        };
+        assert_eq!(count, Some(want), "message count of {}", ch.topic);
+    }
+    assert_eq!(summary.metadata_indexes.len(), 1);
+    let meta = mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).expect("metadata");
+    assert_eq!(meta.name, "wbhold");
+    assert_eq!(
+        meta.metadata.get("task").map(String::as_str),
+        Some("synthetic")
+    );
+    assert_eq!(meta.metadata.get("seed").map(String::as_str), Some("7"));
+    assert_eq!(
+        meta.metadata.get("policy").map(String::as_str),
+        Some("none")
+    );
+
+    // Messages: counts, timestamps, order.
+    let (msgs, order) = common::read_messages(&bytes);
+    for topic in TOPICS {
+        let list = &msgs[topic];
+        assert!(!list.is_empty(), "{topic} has messages");
+        assert!(
+            list.iter().all(|(log, _, _)| *log != 0),
+            "{topic}: zero log_time"
+        );
+        assert!(
+            list.iter().all(|(log, publish, _)| log == publish),
+            "{topic}"
+        );
+        assert!(
+            list.windows(2).all(|w| w[0].0 <= w[1].0),
+            "{topic}: log_time not monotonic"
+        );
+    }
+    assert_eq!(msgs["/tf"].len(), SNAPSHOTS);
+    assert_eq!(msgs["/joint_states"].len(), SNAPSHOTS);
+    assert_eq!(msgs["/touch"].len(), SNAPSHOTS);
+    assert_eq!(msgs["/events"].len(), EVENTS);
+    assert_eq!(msgs["/scene"].len(), 1);
+    assert_eq!(msgs["/tf"][0].0, ns(T0), "epoch + sim time");
+    assert_eq!(msgs["/tf"][150].0, ns(T0 + 150.0 * DT));
+    assert_eq!(
+        msgs["/scene"][0].0,
+        ns(T0),
+        "scene at the first snapshot's time"
+    );
+    assert_eq!(order[0], "/scene", "scene comes first");
+    // The "slip" event follows snapshot 100's three messages and precedes snapshot 101's.
+    let event_positions: Vec<usize> = order
+        .iter()
+        .enumerate()
+        .filter(|(_, t)| *t == "/events")
+        .map(|(i, _)| i)
+        .collect();
+    assert_eq!(event_positions, [1 + 3, 1 + 3 * 101 + 1, 1 + 3 * 200 + 2]);
+
+    // /tf decodes with prost and round-trips the values.
+    let mut expected = Snapshot {
+        body_pos: vec![[0.0; 3]; 3],
+        body_quat: vec![[1.0, 0.0, 0.0, 0.0]; 3],
+        joint_pos: vec![0.0; 2],
+        joint_vel: vec![0.0; 2],
+        joint_torque: vec![0.0; 2],
+        touch: vec![0.0; 2],
+        time: 0.0,
+    };
+    common::fill(&mut expected, 150);
+    let tf = FrameTransforms::decode(&msgs["/tf"][150].2[..]).expect("decode /tf");
+    assert_eq!(tf.transforms.len(), 2, "one transform per non-world body");
+    let names: Vec<&str> = tf.transforms.iter().map(|t| &*t.child_frame_id).collect();
+    assert_eq!(names, ["pelvis", "box"]);
+    for (i, t) in tf.transforms.iter().enumerate() {
+        assert_eq!(t.parent_frame_id, "world");
+        assert_eq!(stamp_ns(t.timestamp), msgs["/tf"][150].0);
+        let tr = t.translation.expect("translation");
+        assert_eq!([tr.x, tr.y, tr.z], expected.body_pos[i + 1]);
+        let r = t.rotation.expect("rotation");
+        assert_eq!([r.w, r.x, r.y, r.z], expected.body_quat[i + 1]);
+    }
+
+    // /joint_states.
+    let js = JointStates::decode(&msgs["/joint_states"][150].2[..]).expect("decode joints");
+    assert_eq!(stamp_ns(js.timestamp), msgs["/joint_states"][150].0);
+    let names: Vec<&str> = js.joints.iter().map(|j| &*j.name).collect();
+    assert_eq!(names, ["hip", "knee"]);
+    for (j, joint) in js.joints.iter().enumerate() {
+        assert_eq!(joint.position, Some(expected.joint_pos[j]));
+        assert_eq!(joint.velocity, Some(expected.joint_vel[j]));
+        assert_eq!(joint.effort, Some(expected.joint_torque[j]));
+        assert_eq!(joint.acceleration, None);
+    }
+
+    // /touch is JSON matching its schema.
+    let touch: serde_json::Value =
+        serde_json::from_slice(&msgs["/touch"][150].2).expect("touch is JSON");
+    assert_eq!(
+        touch["names"],
+        serde_json::json!(["left_foot", "right_foot"])
+    );
+    assert_eq!(touch["force"], serde_json::json!(expected.touch));
+    assert_eq!(touch["time"].as_f64(), Some(expected.time));
+
+    // /events.
+    let levels: Vec<(i32, String, String)> = msgs["/events"]
+        .iter()
+        .map(|(log_time, _, data)| {
+            let log = Log::decode(&data[..]).expect("decode log");
+            assert_eq!(stamp_ns(log.timestamp), *log_time);
+            (log.level, log.name, log.message)
+        })
+        .collect();
+    assert_eq!(
+        levels,
+        [
+            (FoxLevel::Info as i32, "step_start".into(), "step 0".into()),
+            (
+                FoxLevel::Warning as i32,
+                "slip".into(),
+                "left foot slipping".into()
+            ),
+            (
+                FoxLevel::Error as i32,
+                "fall".into(),
+                "pelvis below 0.3 m".into()
+            ),
+        ]
+    );
+    assert_eq!(msgs["/events"][1].0, ns(T0 + 100.0 * DT));
+
+    // /scene: one frame-locked entity per body with geoms, primitives per shape.
+    let scene = SceneUpdate::decode(&msgs["/scene"][0].2[..]).expect("decode scene");
+    let ids: Vec<&str> = scene.entities.iter().map(|e| &*e.id).collect();
+    assert_eq!(ids, ["world", "pelvis", "box"]);
+    for e in &scene.entities {
+        assert_eq!(e.frame_id, e.id);
+        assert!(e.frame_locked);
+        assert_eq!(stamp_ns(e.timestamp), ns(T0));
+        let lifetime = e.lifetime.expect("lifetime");
+        assert_eq!((lifetime.sec(), lifetime.nsec()), (0, 0));
+    }
+    let [world, pelvis, body] = &scene.entities[..] else {
+        panic!("three entities");
+    };
+    // Plane: infinite -> 20 m thin cube whose top face is the plane (z = 0 in the geom).
+    assert_eq!(world.cubes.len(), 1);
+    let plane = world.cubes[0];
+    let size = plane.size.expect("size");
+    assert_eq!([size.x, size.y], [20.0, 20.0]);
+    assert!(size.z > 0.0 && size.z <= 0.001);
+    let top = plane.pose.and_then(|p| p.position).expect("pos").z + size.z / 2.0;
+    assert!(top.abs() < 1e-12);
+    // Pelvis: sphere + capsule (cylinder + 2 spheres) + cylinder.
+    assert_eq!(pelvis.spheres.len(), 3);
+    assert_eq!(pelvis.cylinders.len(), 2);
+    let head = pelvis.spheres[0].size.expect("size");
+    assert_eq!([head.x, head.y, head.z], [0.2; 3]);
+    let thigh = pelvis.cylinders[0].size.expect("size");
+    assert_eq!([thigh.x, thigh.y, thigh.z], [0.1, 0.1, 0.4]);
+    let can = pelvis.cylinders[1];
+    let can_size = can.size.expect("size");
+    assert_eq!([can_size.x, can_size.y, can_size.z], [0.06, 0.06, 0.12]);
+    assert_eq!((can.bottom_scale, can.top_scale), (1.0, 1.0));
+    let cap_z: Vec<f64> = pelvis.spheres[1..]
+        .iter()
+        .map(|s| s.pose.and_then(|p| p.position).expect("pos").z)
+        .collect();
+    assert!((cap_z[0] - 0.3).abs() < 1e-12 && (cap_z[1] + 0.1).abs() < 1e-12);
+    let color = pelvis.spheres[0].color.expect("color");
+    assert_eq!(
+        [color.r, color.g, color.b, color.a],
+        [0.2f32, 0.4, 0.6, 1.0].map(f64::from)
+    );
+    // Box body: ellipsoid (sphere), box (cube), mesh (indexed triangle list).
+    assert_eq!(body.spheres.len(), 1);
+    let egg = body.spheres[0].size.expect("size");
+    assert_eq!([egg.x, egg.y, egg.z], [0.2, 0.4, 0.6]);
+    let crate_size = body.cubes[0].size.expect("size");
+    assert_eq!([crate_size.x, crate_size.y, crate_size.z], [0.2, 0.4, 0.6]);
+    assert_eq!(body.triangles.len(), 1);
+    let mesh = &body.triangles[0];
+    assert_eq!(mesh.points.len(), 4);
+    assert_eq!(mesh.indices, [0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3]);
+    assert!((mesh.points[3].z - 0.1).abs() < 1e-7);
+    let mesh_pos = mesh.pose.and_then(|p| p.position).expect("pos");
+    assert!((mesh_pos.z - 0.2).abs() < 1e-12, "mesh keeps the geom pose");
+}
+
+#[test]
+fn python_validator_accepts_the_log() {
+    let (path, _) = write_full_run("validated.mcap");
+    let (ok, out) = common::run_validator(&path, &["--expect-topics", &TOPICS.join(",")]);
+    assert!(ok, "validator rejected {}:\n{out}", path.display());
+    let line = out.lines().last().expect("output");
+    let report: serde_json::Value = serde_json::from_str(line).expect("JSON summary line");
+    assert_eq!(report["ok"], serde_json::json!(true));
+    assert_eq!(
+        report["messages"],
+        serde_json::json!(3 * SNAPSHOTS + 1 + EVENTS)
+    );
+    assert_eq!(report["topics"]["/tf"], serde_json::json!(SNAPSHOTS));
+    assert_eq!(report["topics"]["/events"], serde_json::json!(EVENTS));
+}
+
+#[test]
+fn python_validator_rejects_damaged_logs() {
+    let (path, _) = write_full_run("damaged-source.mcap");
+    let bytes = std::fs::read(&path).expect("read");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary")
+        .expect("summary present");
+
+    // A flipped byte inside the first chunk's compressed records breaks its CRC.
+    let chunk = &summary.chunk_indexes[0];
+    let mut corrupt = bytes.clone();
+    let at = (chunk.chunk_start_offset + chunk.chunk_length / 2) as usize;
+    corrupt[at] ^= 0x55;
+    let corrupt_path = common::tmp_path("damaged-crc.mcap");
+    std::fs::write(&corrupt_path, &corrupt).expect("write");
+    let (ok, out) = common::run_validator(&corrupt_path, &[]);
+    assert!(!ok, "validator accepted a corrupted chunk:\n{out}");
+
+    // A file cut before its summary.
+    let truncated_path = common::tmp_path("damaged-truncated.mcap");
+    std::fs::write(&truncated_path, &bytes[..bytes.len() / 2]).expect("write");
+    let (ok, out) = common::run_validator(&truncated_path, &[]);
+    assert!(!ok, "validator accepted a truncated file:\n{out}");
+
+    // A topic that is not there.
+    let (ok, out) = common::run_validator(&path, &["--expect-topics", "/tf,/nonexistent"]);
+    assert!(!ok, "validator accepted a missing topic:\n{out}");
+    assert!(out.contains("/nonexistent"), "{out}");
+}
+
+#[test]
+fn drop_without_finish_still_writes_a_valid_file() {
+    let path = common::tmp_path("dropped.mcap");
+    {
+        let mut logger = McapLogger::create(&path, common::setup()).expect("create");
+        common::log_run(&mut logger, 50, true);
+        // No finish(): dropped here.
+    }
+    let bytes = std::fs::read(&path).expect("read");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary readable")
+        .expect("summary present");
+    let st = summary.stats.expect("statistics");
+    // 50 snapshots x 3 topics + scene + the one event logged after snapshot 0.
+    assert_eq!(st.message_count, 50 * 3 + 1 + 1);
+    let (msgs, _) = common::read_messages(&bytes);
+    assert_eq!(
+        msgs["/tf"].len(),
+        50,
+        "everything queued before the drop is written"
+    );
+}
+
+#[test]
+fn panic_unwinding_still_writes_a_valid_file() {
+    let path = common::tmp_path("panicked.mcap");
+    let thread_path = path.clone();
+    let result = std::thread::spawn(move || {
+        let mut logger = McapLogger::create(&thread_path, common::setup()).expect("create");
+        common::log_run(&mut logger, 30, false);
+        panic!("simulated controller failure");
+    })
+    .join();
+    assert!(result.is_err(), "the thread panicked");
+    let bytes = std::fs::read(&path).expect("read");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary readable")
+        .expect("summary present");
+    assert_eq!(summary.stats.expect("statistics").message_count, 30 * 3 + 1);
+}
+
+#[test]
+fn empty_run_still_has_scene_and_summary() {
+    let path = common::tmp_path("empty.mcap");
+    let logger = McapLogger::create(&path, common::setup()).expect("create");
+    let stats = logger.finish().expect("finish");
+    assert_eq!((stats.messages, stats.snapshots, stats.events), (1, 0, 0));
+    let bytes = std::fs::read(&path).expect("read");
+    let (msgs, _) = common::read_messages(&bytes);
+    assert_eq!(msgs["/scene"][0].0, DEFAULT_EPOCH_NS);
+}
+
+#[test]
+fn wrong_snapshot_shape_is_an_error() {
+    let path = common::tmp_path("shape.mcap");
+    let mut logger = McapLogger::create(&path, common::setup()).expect("create");
+    let mut snap = logger.snapshot_buffer();
+    snap.joint_vel.pop();
+    match logger.log(snap) {
+        Err(LogError::SnapshotShape {
+            field,
+            expected,
+            got,
+        }) => {
+            assert_eq!((field, expected, got), ("joint_vel", 2, 1));
+        }
+        other => panic!("expected SnapshotShape, got {other:?}"),
+    }
+    // The logger keeps working after a rejected snapshot.
+    let mut snap = logger.snapshot_buffer();
+    common::fill(&mut snap, 0);
+    logger.log(snap).expect("valid snapshot");
+    assert_eq!(logger.finish().expect("finish").snapshots, 1);
+}
+
+#[test]
+fn invalid_setup_and_unwritable_path_are_errors() {
+    let mut setup = common::setup();
+    setup.geoms[0].body = 9;
+    let err = McapLogger::create(&common::tmp_path("bad-setup.mcap"), setup)
+        .expect_err("geom on a missing body");
+    assert!(matches!(err, LogError::InvalidSetup(_)), "{err}");
+
+    // A path below a regular file cannot be created.
+    let file = common::tmp_path("not-a-dir");
+    std::fs::create_dir_all(file.parent().expect("parent")).expect("mkdir");
+    std::fs::write(&file, b"x").expect("write");
+    let err =
+        McapLogger::create(&file.join("run.mcap"), common::setup()).expect_err("parent is a file");
+    assert!(matches!(err, LogError::Io { .. }), "{err}");
+    assert!(err.to_string().contains("not-a-dir"), "{err}");
+}
+
+#[test]
+fn timestamps_never_decrease_even_if_sim_time_does() {
+    let path = common::tmp_path("backwards.mcap");
+    let mut setup = common::setup();
+    setup.epoch_ns = 0;
+    let mut logger = McapLogger::create(&path, setup).expect("create");
+    for time in [0.0, 0.5, 0.25, f64::NAN, 1.0] {
+        let mut snap = logger.snapshot_buffer();
+        common::fill(&mut snap, 0);
+        snap.time = time;
+        logger.log(snap).expect("log");
+    }
+    logger.finish().expect("finish");
+    let bytes = std::fs::read(&path).expect("read");
+    let (msgs, _) = common::read_messages(&bytes);
+    let times: Vec<u64> = msgs["/tf"].iter().map(|m| m.0).collect();
+    assert_eq!(
+        times,
+        [1, 500_000_000, 500_000_000, 500_000_000, 1_000_000_000]
+    );
+    // Non-finite numbers become JSON null rather than invalid JSON.
+    let touch: serde_json::Value = serde_json::from_slice(&msgs["/touch"][3].2).expect("json");
+    assert!(touch["time"].is_null());
+}
+
+#[test]
+fn loggers_run_in_parallel() {
+    let handles: Vec<_> = (0..4)
+        .map(|i| {
+            std::thread::spawn(move || {
+                let path = common::tmp_path(&format!("parallel-{i}.mcap"));
+                let mut logger = McapLogger::create(&path, common::setup()).expect("create");
+                common::log_run(&mut logger, 100 + i, false);
+                logger.finish().expect("finish")
+            })
+        })
+        .collect();
+    for (i, h) in handles.into_iter().enumerate() {
+        let stats = h.join().expect("thread");
+        assert_eq!(stats.snapshots, (100 + i) as u64);
+        assert_eq!(stats.messages, (3 * (100 + i) + 1) as u64);
+    }
+}
+
+/// A write error on the writer thread (disk full) reaches the caller as that error.
+#[cfg(target_os = "linux")]
+#[test]
+fn write_errors_reach_the_caller() {
+    let full = std::path::Path::new("/dev/full");
+    assert!(full.exists(), "/dev/full is needed for this test");
+    let mut logger = McapLogger::create(full, common::setup()).expect("create");
+    let mut failure = None;
+    for k in 0..200_000 {
+        let mut snap = logger.snapshot_buffer();
+        common::fill(&mut snap, k);
+        if let Err(err) = logger.log(snap) {
+            failure = Some(err);
+            break;
+        }
+    }
+    let err = failure.expect("logging to /dev/full must fail");
+    assert!(
+        matches!(err, LogError::Mcap { .. } | LogError::Io { .. }),
+        "expected the writer's I/O error, got {err:?}"
+    );
+    assert!(err.to_string().contains("/dev/full"), "{err}");
+    // Later calls report that the writer is gone; finish does too.
+    let snap = logger.snapshot_buffer();
+    assert!(matches!(logger.log(snap), Err(LogError::WriterGone)));
+    assert!(matches!(logger.finish(), Err(LogError::WriterGone)));
+}
