@@ -1,0 +1,490 @@
+//! Running a task: the simulation thread's loop, the MCAP log, the summary.
+use crate::summary::{ObjectPose, StepResult, Summary};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+use wbhold_control::{ControlError, StandConfig, WholeBody, place_robot};
+use wbhold_log::{Event, GeomShape, GeomVisual, Level, LogError, LogSetup, McapLogger};
+use wbhold_sim::{Assets, GeomKind, Sim, SimError};
+use wbhold_task::{Step, TaskFile};
+
+/// Pelvis height under which the robot counts as fallen (m).
+pub const FALL_HEIGHT: f64 = 0.5;
+/// Pelvis tilt over which the robot counts as fallen (degrees).
+pub const FALL_TILT_DEG: f64 = 45.0;
+
+/// Errors of a run (the CLI wraps them with anyhow).
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error(transparent)]
+    Control(#[from] ControlError),
+    #[error("MCAP log: {0}")]
+    Log(#[from] LogError),
+    #[error("{0}")]
+    Io(String),
+}
+
+/// Options of one run.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    pub task_path: PathBuf,
+    /// MCAP output; `None` picks `runs/<task>-<time>.mcap`.
+    pub mcap: Option<PathBuf>,
+    /// Seed override (the task's `[sim] seed` otherwise).
+    pub seed: Option<u64>,
+    /// Run length override (s). Steps that do not fit are cut; if the steps end earlier the
+    /// robot keeps standing until then.
+    pub duration: Option<f64>,
+    /// Show a progress bar (only on a terminal).
+    pub progress: bool,
+    /// Set asynchronously (Ctrl-C, SIGTERM) to stop the run cleanly.
+    pub stop: Arc<AtomicBool>,
+}
+
+/// Why a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StopReason {
+    Completed,
+    Fell,
+    Interrupted,
+    Unstable(String),
+}
+
+impl StopReason {
+    pub fn label(&self) -> String {
+        match self {
+            StopReason::Completed => "completed".into(),
+            StopReason::Fell => "fell".into(),
+            StopReason::Interrupted => "interrupted".into(),
+            StopReason::Unstable(why) => format!("unstable: {why}"),
+        }
+    }
+}
+
+/// The robot and its controllers, set up for a task.
+pub struct World {
+    pub sim: Sim,
+    pub control: WholeBody,
+    pub pelvis: usize,
+    /// Task objects: (name, body id).
+    pub objects: Vec<(String, usize)>,
+}
+
+impl World {
+    /// Composes the scene, places the robot in its standing pose and starts the controllers.
+    pub fn new(assets: &Assets, task: &TaskFile) -> Result<World, RunError> {
+        let mut sim = wbhold_sim::build(assets, task)?;
+        let mut control = WholeBody::new(&sim, StandConfig::default())?;
+        let pose = control.legs.pose_by_name();
+        place_robot(
+            &mut sim,
+            &pose,
+            [task.robot.base_pos[0], task.robot.base_pos[1]],
+            task.robot.base_yaw_deg.to_radians(),
+        )?;
+        control
+            .upper
+            .group
+            .read_positions(&sim, &mut control.upper.target);
+        let pelvis = sim.body_id("pelvis")?;
+        let objects = task
+            .objects
+            .iter()
+            .map(|o| Ok((o.name.clone(), sim.body_id(&o.name)?)))
+            .collect::<Result<Vec<_>, SimError>>()?;
+        Ok(World {
+            sim,
+            control,
+            pelvis,
+            objects,
+        })
+    }
+
+    /// One 1 kHz tick: controller on the current state, then physics. `cmd` has length nu.
+    pub fn tick(&mut self, cmd: &mut [f64]) -> Result<(), SimError> {
+        self.sim.step1();
+        self.control.compute(&self.sim, cmd);
+        self.sim.ctrl_mut().copy_from_slice(cmd);
+        self.sim.step2()
+    }
+
+    /// Pelvis height (m) and tilt from upright (degrees).
+    pub fn pelvis_height_tilt(&self) -> (f64, f64) {
+        let p = self.sim.xpos(self.pelvis);
+        let q = self.sim.xquat(self.pelvis);
+        // z component of the body's z axis.
+        let zz = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]);
+        (p[2], zz.clamp(-1.0, 1.0).acos().to_degrees())
+    }
+
+    pub fn fallen(&self) -> bool {
+        let (h, tilt) = self.pelvis_height_tilt();
+        h < FALL_HEIGHT || tilt > FALL_TILT_DEG
+    }
+}
+
+/// What the logger needs to know about the model.
+fn log_setup(world: &World, task: &TaskFile, seed: u64) -> LogSetup {
+    let sim = &world.sim;
+    let geoms = sim
+        .geometry()
+        .into_iter()
+        .map(|g| GeomVisual {
+            body: g.body,
+            pos: g.pos,
+            quat: g.quat,
+            rgba: g.rgba,
+            name: g.name,
+            shape: match g.kind {
+                GeomKind::Plane { half_size } => GeomShape::Plane { half_size },
+                GeomKind::Sphere { radius } => GeomShape::Sphere { radius },
+                GeomKind::Capsule {
+                    radius,
+                    half_length,
+                } => GeomShape::Capsule {
+                    radius,
+                    half_length,
+                },
+                GeomKind::Cylinder {
+                    radius,
+                    half_length,
+                } => GeomShape::Cylinder {
+                    radius,
+                    half_length,
+                },
+                GeomKind::Ellipsoid { radii } => GeomShape::Ellipsoid { radii },
+                GeomKind::Box { half_size } => GeomShape::Box { half_size },
+                GeomKind::Mesh { vertices, faces } => GeomShape::Mesh { vertices, faces },
+            },
+        })
+        .collect();
+    let mut bodies = sim.body_names();
+    if let Some(w) = bodies.first_mut() {
+        *w = "world".into();
+    }
+    LogSetup {
+        task: task.task.name.clone(),
+        bodies,
+        joints: sim.scalar_joint_names(),
+        touch_sensors: touch_sensor_names(sim),
+        geoms,
+        metadata: vec![
+            ("seed".into(), seed.to_string()),
+            ("mujoco".into(), wbhold_sim::MUJOCO_VERSION.into()),
+            ("wbhold".into(), env!("CARGO_PKG_VERSION").into()),
+        ],
+        epoch_ns: wbhold_log::DEFAULT_EPOCH_NS,
+    }
+}
+
+fn touch_sensor_names(sim: &Sim) -> Vec<String> {
+    sim.sensor_names()
+        .into_iter()
+        .filter(|n| n.starts_with("touch_"))
+        .collect()
+}
+
+/// Index maps from the model to the logged arrays, resolved once.
+struct LogIndex {
+    joint_qpos: Vec<usize>,
+    joint_dof: Vec<usize>,
+    touch_adr: Vec<usize>,
+}
+
+impl LogIndex {
+    fn new(sim: &Sim, setup: &LogSetup) -> Result<LogIndex, SimError> {
+        let mut joint_qpos = Vec::new();
+        let mut joint_dof = Vec::new();
+        for name in &setup.joints {
+            let j = sim.joint(name)?;
+            joint_qpos.push(j.qpos);
+            joint_dof.push(j.dof);
+        }
+        let touch_adr = setup
+            .touch_sensors
+            .iter()
+            .map(|n| sim.sensor(n).map(|s| s.adr))
+            .collect::<Result<_, _>>()?;
+        Ok(LogIndex {
+            joint_qpos,
+            joint_dof,
+            touch_adr,
+        })
+    }
+
+    fn fill(&self, sim: &Sim, snap: &mut wbhold_log::Snapshot) {
+        snap.time = sim.time();
+        snap.body_pos.copy_from_slice(sim.body_xpos_all());
+        snap.body_quat.copy_from_slice(sim.body_xquat_all());
+        let (q, v, f) = (sim.qpos(), sim.qvel(), sim.qfrc_actuator());
+        for (i, (&a, &d)) in self.joint_qpos.iter().zip(&self.joint_dof).enumerate() {
+            snap.joint_pos[i] = q[a];
+            snap.joint_vel[i] = v[d];
+            snap.joint_torque[i] = f[d];
+        }
+        let s = sim.sensordata();
+        for (o, &a) in snap.touch.iter_mut().zip(&self.touch_adr) {
+            *o = s[a];
+        }
+    }
+}
+
+/// The default MCAP path: `runs/<task>-<UTC time>.mcap`.
+pub fn default_mcap_path(task: &str) -> PathBuf {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    PathBuf::from("runs").join(format!("{task}-{}.mcap", utc_stamp(secs)))
+}
+
+/// `YYYYMMDDTHHMMSSZ` for Unix seconds (proleptic Gregorian calendar).
+pub fn utc_stamp(secs: u64) -> String {
+    let days = (secs / 86_400) as i64;
+    let rem = secs % 86_400;
+    // Howard Hinnant's civil_from_days.
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}{m:02}{d:02}T{:02}{:02}{:02}Z",
+        rem / 3600,
+        rem / 60 % 60,
+        rem % 60
+    )
+}
+
+/// Runs a parsed task. The MCAP log is finalised on every path out of the loop.
+pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError> {
+    let wall = Instant::now();
+    let seed = opts.seed.unwrap_or(task.sim.seed);
+    let assets = Assets::locate()?;
+    let mut world = World::new(&assets, task)?;
+    let mcap_path = opts
+        .mcap
+        .clone()
+        .unwrap_or_else(|| default_mcap_path(&task.task.name));
+    let setup = log_setup(&world, task, seed);
+    let index = LogIndex::new(&world.sim, &setup)?;
+    let mut logger = McapLogger::create(&mcap_path, setup)?;
+
+    let dt = world.sim.timestep();
+    let total = opts.duration.unwrap_or_else(|| task.total_duration());
+    let total_ticks = (total / dt).round() as u64;
+    let log_every = ((1.0 / task.sim.log_rate_hz) / dt).round().max(1.0) as u64;
+    let progress = make_progress(opts.progress, total);
+
+    // Step schedule: (start tick, end tick) per step, cut to the run length.
+    let mut schedule = Vec::new();
+    let mut t_tick = 0u64;
+    for step in &task.steps {
+        let len = (step.duration().unwrap_or(0.0) / dt).round() as u64;
+        schedule.push((t_tick, t_tick + len));
+        t_tick += len;
+    }
+
+    let mut cmd = vec![0.0; world.sim.nu()];
+    let mut results: Vec<StepResult> = Vec::new();
+    let mut current: Option<usize> = None;
+    let mut reason = StopReason::Completed;
+    let pelvis0 = world.sim.xpos(world.pelvis);
+    let mut pelvis_at_1s = None;
+    let mut max_drift: f64 = 0.0;
+    let one_second = (1.0 / dt).round() as u64;
+
+    let mut tick = 0u64;
+    let loop_result: Result<(), RunError> = (|| {
+        while tick < total_ticks {
+            // Step bookkeeping.
+            let active = schedule.iter().position(|&(s, e)| tick >= s && tick < e);
+            if active != current {
+                if let Some(i) = current {
+                    finish_step(
+                        &mut logger,
+                        &mut results,
+                        task,
+                        i,
+                        world.sim.time(),
+                        true,
+                        "",
+                    )?;
+                }
+                if let Some(i) = active {
+                    logger.event(Event {
+                        time: world.sim.time(),
+                        level: Level::Info,
+                        name: "step_start".into(),
+                        message: format!("step {i} ({}) starts", task.steps[i].kind_name()),
+                    })?;
+                    results.push(StepResult::started(i, &task.steps[i], world.sim.time()));
+                }
+                current = active;
+            }
+            if opts.stop.load(Ordering::Relaxed) {
+                reason = StopReason::Interrupted;
+                break;
+            }
+            if let Err(e) = world.tick(&mut cmd) {
+                reason = match e {
+                    SimError::Unstable { reason, .. } => StopReason::Unstable(reason),
+                    other => return Err(other.into()),
+                };
+                break;
+            }
+            tick += 1;
+            if tick.is_multiple_of(log_every) {
+                let mut snap = logger.snapshot_buffer();
+                index.fill(&world.sim, &mut snap);
+                logger.log(snap)?;
+            }
+            let p = world.sim.xpos(world.pelvis);
+            if tick == one_second {
+                pelvis_at_1s = Some(p);
+            }
+            if let Some(p1) = pelvis_at_1s {
+                max_drift = max_drift.max(((p[0] - p1[0]).powi(2) + (p[1] - p1[1]).powi(2)).sqrt());
+            }
+            if world.fallen() {
+                reason = StopReason::Fell;
+                break;
+            }
+            if let Some(pb) = &progress
+                && tick.is_multiple_of(100)
+            {
+                pb.set_position(tick);
+            }
+        }
+        Ok(())
+    })();
+
+    let time = world.sim.time();
+    if let Err(e) = loop_result {
+        // Still close the log properly before reporting.
+        let _ = logger.event(Event {
+            time,
+            level: Level::Error,
+            name: "error".into(),
+            message: e.to_string(),
+        });
+        let _ = logger.finish();
+        return Err(e);
+    }
+    let ok = reason == StopReason::Completed;
+    if let Some(i) = current {
+        let msg = if ok { String::new() } else { reason.label() };
+        finish_step(&mut logger, &mut results, task, i, time, ok, &msg)?;
+    }
+    if !ok {
+        logger.event(Event {
+            time,
+            level: Level::Error,
+            name: "failure".into(),
+            message: format!("run stopped: {}", reason.label()),
+        })?;
+    }
+    let stats = logger.finish()?;
+    if let Some(pb) = progress {
+        pb.finish_and_clear();
+    }
+
+    let objects = world
+        .objects
+        .iter()
+        .map(|(name, b)| ObjectPose {
+            name: name.clone(),
+            pos: world.sim.xpos(*b),
+            quat: world.sim.xquat(*b),
+        })
+        .collect();
+    let wall_s = wall.elapsed().as_secs_f64();
+    let fell = world.fallen() || reason == StopReason::Fell;
+    Ok(Summary {
+        task: task.task.name.clone(),
+        task_file: opts.task_path.display().to_string(),
+        seed,
+        sim_time_s: time,
+        wall_time_s: wall_s,
+        real_time_factor: if wall_s > 0.0 { time / wall_s } else { 0.0 },
+        fell,
+        success: ok && !fell,
+        stop_reason: reason.label(),
+        steps: results,
+        objects,
+        pelvis_start: pelvis0,
+        pelvis_end: world.sim.xpos(world.pelvis),
+        max_pelvis_drift_m: max_drift,
+        mcap: stats.path.display().to_string(),
+        mcap_messages: stats.messages,
+    })
+}
+
+fn finish_step(
+    logger: &mut McapLogger,
+    results: &mut [StepResult],
+    task: &TaskFile,
+    i: usize,
+    time: f64,
+    ok: bool,
+    message: &str,
+) -> Result<(), RunError> {
+    let kind = task.steps.get(i).map(Step::kind_name).unwrap_or("?");
+    logger.event(Event {
+        time,
+        level: if ok { Level::Info } else { Level::Error },
+        name: if ok { "step_end" } else { "step_failed" }.into(),
+        message: if ok {
+            format!("step {i} ({kind}) done")
+        } else {
+            format!("step {i} ({kind}) failed: {message}")
+        },
+    })?;
+    if let Some(r) = results.iter_mut().rev().find(|r| r.index == i) {
+        r.end_s = Some(time);
+        r.ok = ok;
+        r.message = message.to_string();
+    }
+    Ok(())
+}
+
+fn make_progress(enabled: bool, total_s: f64) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if !enabled || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let pb = indicatif::ProgressBar::new((total_s * 1000.0).round() as u64);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{spinner} sim {pos:>6}/{len} ms [{bar:40}] {percent:>3}% {elapsed_precise} eta {eta}",
+    ) {
+        pb.set_style(style.progress_chars("=> "));
+    }
+    Some(pb)
+}
+
+/// Parses a task file and writes its composed scene as MJCF.
+pub fn export_scene(task: &TaskFile, out: &Path) -> Result<(), RunError> {
+    let assets = Assets::locate()?;
+    let mut spec = wbhold_sim::scene::compose(&assets, task)?;
+    wbhold_sim::scene::save_xml(&mut spec, out)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn utc_stamp_known_dates() {
+        assert_eq!(utc_stamp(0), "19700101T000000Z");
+        assert_eq!(utc_stamp(1_735_689_600), "20250101T000000Z");
+        assert_eq!(utc_stamp(1_781_340_245), "20260613T084405Z");
+    }
+}
