@@ -449,30 +449,26 @@ fn loggers_run_in_parallel() {
     }
 }
 
-/// A write error on the writer thread (disk full) reaches the caller as that error.
+/// A full disk is reported with the path (the header, schemas and metadata are written
+/// and flushed by `create`, so the error surfaces there).
 #[cfg(target_os = "linux")]
 #[test]
-fn write_errors_reach_the_caller() {
+fn disk_full_is_an_error_with_the_path() {
     let full = std::path::Path::new("/dev/full");
     assert!(full.exists(), "/dev/full is needed for this test");
-    let mut logger = McapLogger::create(full, common::setup()).expect("create");
-    let mut failure = None;
-    for k in 0..200_000 {
-        let mut snap = logger.snapshot_buffer();
-        common::fill(&mut snap, k);
-        if let Err(err) = logger.log(snap) {
-            failure = Some(err);
-            break;
-        }
-    }
-    let err = failure.expect("logging to /dev/full must fail");
+    let err = McapLogger::create(full, common::setup()).expect_err("/dev/full is full");
     assert!(
         matches!(err, LogError::Mcap { .. } | LogError::Io { .. }),
-        "expected the writer's I/O error, got {err:?}"
+        "expected an I/O error, got {err:?}"
     );
     assert!(err.to_string().contains("/dev/full"), "{err}");
-    // Later calls report that the writer is gone; finish does too.
-    let snap = logger.snapshot_buffer();
-    assert!(matches!(logger.log(snap), Err(LogError::WriterGone)));
-    assert!(matches!(logger.finish(), Err(LogError::WriterGone)));
+}
+
+#[test]
+fn public_types_are_send() {
+    fn assert_send<T: Send + 'static>() {}
+    assert_send::<McapLogger>();
+    assert_send::<Snapshot>();
+    assert_send::<LogError>();
+    assert_send::<wbhold_log::LogSetup>();
 }

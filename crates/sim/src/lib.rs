@@ -5,12 +5,16 @@
 //! - [`Sim`]: the running simulation, with name lookups done once at start-up.
 pub mod assets;
 mod error;
+mod kinematics;
+mod model;
 pub mod scene;
 mod sim;
 
 pub use assets::Assets;
 pub use error::SimError;
-pub use sim::{GeomInfo, GeomKind, JointRef, MUJOCO_VERSION, SensorRef, Sim, check_mujoco_version};
+pub use kinematics::Kinematics;
+pub use model::{GeomInfo, GeomKind, JointRef, Model, SensorRef};
+pub use sim::{MUJOCO_VERSION, Sim, check_mujoco_version};
 
 use wbhold_task::TaskFile;
 
