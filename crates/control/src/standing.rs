@@ -150,8 +150,8 @@ impl StandingController {
         self.prev_com = Some(com);
         // First-order low-pass (~16 Hz at 1 kHz) on the differentiated CoM.
         let a = (self.dt * 100.0).min(1.0);
-        for k in 0..2 {
-            self.com_vel[k] += a * (vel[k] - self.com_vel[k]);
+        for (cv, v) in self.com_vel.iter_mut().zip(vel) {
+            *cv += a * (v - *cv);
         }
         let off = heading_frame(yaw, [com[0] - centre[0], com[1] - centre[1]]);
         let v = heading_frame(yaw, self.com_vel);

@@ -14,7 +14,7 @@ pub use assets::Assets;
 pub use error::SimError;
 pub use kinematics::Kinematics;
 pub use model::{GeomInfo, GeomKind, JointRef, Model, SensorRef};
-pub use sim::{MUJOCO_VERSION, Sim, check_mujoco_version};
+pub use sim::{ContactInfo, MUJOCO_VERSION, Sim, check_mujoco_version};
 
 use wbhold_task::TaskFile;
 

@@ -131,6 +131,22 @@ impl Model {
     pub fn body_name(&self, id: usize) -> String {
         self.name_of(MjtObjBase::mjOBJ_BODY, id)
     }
+    /// A geom's name, or `geom<id>` for an unnamed one.
+    pub fn geom_name(&self, id: usize) -> String {
+        let n = self.name_of(MjtObjBase::mjOBJ_GEOM, id);
+        if n.is_empty() {
+            let body = self
+                .inner
+                .geom_bodyid()
+                .get(id)
+                .copied()
+                .unwrap_or(-1)
+                .max(0) as usize;
+            format!("geom{id}@{}", self.body_name(body))
+        } else {
+            n
+        }
+    }
     pub fn body_names(&self) -> Vec<String> {
         (0..self.nbody()).map(|i| self.body_name(i)).collect()
     }

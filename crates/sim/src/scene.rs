@@ -190,13 +190,10 @@ fn body_mut<'a>(spec: &'a mut MjSpec, name: &str) -> Result<&'a mut MjsBody, Sim
 }
 
 fn drop_rubber_hands(spec: &mut MjSpec) -> Result<(), SimError> {
-    loop {
-        let Some(geom) = spec
-            .geom_iter_mut()
-            .find(|g| g.meshname().ends_with("_rubber_hand"))
-        else {
-            break;
-        };
+    while let Some(geom) = spec
+        .geom_iter_mut()
+        .find(|g| g.meshname().ends_with("_rubber_hand"))
+    {
         // SAFETY: the handle is live and deleted once; no other handle is kept.
         unsafe { geom.delete() }.map_err(|e| SimError::spec("dropping the rubber hand", e))?;
     }

@@ -22,6 +22,15 @@ pub fn check_mujoco_version() -> Result<(), SimError> {
     Ok(())
 }
 
+/// One contact (see [`Sim::contacts`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactInfo {
+    pub geoms: [usize; 2],
+    pub pos: [f64; 3],
+    pub normal: [f64; 3],
+    pub normal_force: f64,
+}
+
 /// The simulation.
 pub struct Sim {
     model: Model,
@@ -134,6 +143,30 @@ impl Sim {
     }
     pub fn ncon(&self) -> usize {
         self.data.ffi().ncon.max(0) as usize
+    }
+
+    /// Sets the external force and torque (world frame, at the body's CoM) on a body, kept until
+    /// changed (MuJoCo's xfrc_applied).
+    pub fn set_external_wrench(&mut self, body: usize, force: [f64; 3], torque: [f64; 3]) {
+        let w = &mut self.data.xfrc_applied_mut()[body];
+        w[..3].copy_from_slice(&force);
+        w[3..].copy_from_slice(&torque);
+    }
+
+    /// The current contacts: geoms, world position, normal (first row of the contact frame) and
+    /// normal force (N). Allocates: for tests, diagnostics and per-step (not per-tick) checks.
+    pub fn contacts(&self) -> Vec<ContactInfo> {
+        self.data
+            .contact()
+            .iter()
+            .enumerate()
+            .map(|(i, c)| ContactInfo {
+                geoms: [c.geom1.max(0) as usize, c.geom2.max(0) as usize],
+                pos: c.pos,
+                normal: [c.frame[0], c.frame[1], c.frame[2]],
+                normal_force: self.data.contact_force(i)[0],
+            })
+            .collect()
     }
 
     // ---- stepping ----

@@ -40,8 +40,8 @@ fn stand_example_parses() {
         }
     );
     assert_eq!(crate_.mass, 0.5);
-    // In front of the robot (+x), about 0.6 m away.
-    assert!((table.pos[0] - 0.6).abs() < 0.1, "{table:?}");
+    // In front of the robot (+x), out of the arms' reach while standing (about 0.8 m away).
+    assert!((table.pos[0] - 0.8).abs() < 0.1, "{table:?}");
     assert!((table.pos[2] - 0.75).abs() < 0.05, "{table:?}");
     // The crate rests on the table top, within its footprint.
     assert!((crate_.pos[2] - (table.pos[2] + crate_.shape.half_height())).abs() < 1e-9);

@@ -1,0 +1,67 @@
+//! Shared helpers of the integration tests.
+#![allow(dead_code)]
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn task_path(name: &str) -> PathBuf {
+    repo().join("tasks").join(name)
+}
+
+pub fn load_task(name: &str) -> wbhold_task::TaskFile {
+    wbhold_task::parse_task_file(&task_path(name)).expect("shipped task parses")
+}
+
+pub fn assets() -> wbhold_sim::Assets {
+    wbhold_sim::Assets::locate().expect("assets: set WBHOLD_ASSETS or run python3 scripts/setup.py")
+}
+
+/// A fresh scratch folder under the cargo target tmpdir.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("create scratch dir");
+    dir
+}
+
+/// Runs the built `wbhold` binary.
+pub fn wbhold(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_wbhold"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .expect("spawn wbhold")
+}
+
+/// The project's Python (made by scripts/setup.py), with the MCAP reader and MuJoCo bindings.
+pub fn venv_python() -> PathBuf {
+    let py = repo().join(".deps/venv/bin/python");
+    assert!(
+        py.exists(),
+        "{} is missing: run `python3 scripts/setup.py` first",
+        py.display()
+    );
+    py
+}
+
+/// Validates an MCAP file with the independent Python reader (CRCs, summary, every message
+/// decoded); returns its JSON report.
+pub fn validate_mcap_py(path: &Path) -> serde_json::Value {
+    let out = Command::new(venv_python())
+        .arg(repo().join("tests/validate_mcap.py"))
+        .arg(path)
+        .output()
+        .expect("run validate_mcap.py");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "validate_mcap.py rejected {}:\n{stdout}\n{}",
+        path.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let last = stdout.lines().last().unwrap_or("");
+    serde_json::from_str(last).expect("validator prints JSON")
+}

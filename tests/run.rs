@@ -1,0 +1,214 @@
+//! `wbhold run`: standing, the MCAP log, the summary, determinism, clean stops.
+mod common;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use wbhold::{RunOptions, run_task};
+
+fn opts(name: &str, duration: Option<f64>) -> (RunOptions, std::path::PathBuf) {
+    let dir = common::scratch(name);
+    let mcap = dir.join("run.mcap");
+    (
+        RunOptions {
+            task_path: common::task_path("stand.toml"),
+            mcap: Some(mcap.clone()),
+            seed: None,
+            duration,
+            progress: false,
+            stop: Arc::new(AtomicBool::new(false)),
+        },
+        mcap,
+    )
+}
+
+#[test]
+fn robot_stands_twenty_seconds_with_little_drift() {
+    let task = common::load_task("stand.toml");
+    let (o, _) = opts("stand20", Some(20.0));
+    let s = run_task(&task, &o).expect("run");
+    assert!(s.success && !s.fell, "{}", s.render());
+    assert!((s.sim_time_s - 20.0).abs() < 1e-6);
+    assert!(
+        s.max_pelvis_drift_m < 0.02,
+        "pelvis drifted {:.4} m after the first second",
+        s.max_pelvis_drift_m
+    );
+    assert!(
+        s.pelvis_end[2] > 0.7,
+        "pelvis height {:.3}",
+        s.pelvis_end[2]
+    );
+    // The crate stays on the table.
+    let crate_pose = &s.objects[0];
+    assert!(
+        (crate_pose.pos[2] - 0.85).abs() < 0.01,
+        "crate at {:?}",
+        crate_pose.pos
+    );
+}
+
+#[test]
+fn same_task_and_seed_give_identical_simulated_results() {
+    let task = common::load_task("stand.toml");
+    let (a, _) = opts("det_a", Some(2.0));
+    let (b, _) = opts("det_b", Some(2.0));
+    let sa = run_task(&task, &a).unwrap();
+    let sb = run_task(&task, &b).unwrap();
+    assert_eq!(sa.simulated(), sb.simulated());
+    assert!(sa.simulated().get("wall_time_s").is_none());
+}
+
+/// Reads an MCAP file with the Rust reader: per topic, the message log times.
+fn read_mcap(path: &std::path::Path) -> BTreeMap<String, Vec<u64>> {
+    let bytes = std::fs::read(path).expect("read mcap");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary")
+        .expect("summary present");
+    assert!(summary.stats.is_some(), "statistics present");
+    assert!(!summary.chunk_indexes.is_empty(), "chunk indexes present");
+    let mut topics: BTreeMap<String, Vec<u64>> = BTreeMap::new();
+    for msg in mcap::MessageStream::new(&bytes).expect("stream") {
+        let msg = msg.expect("message decodes (CRC checked)");
+        topics
+            .entry(msg.channel.topic.clone())
+            .or_default()
+            .push(msg.log_time);
+    }
+    topics
+}
+
+#[test]
+fn run_log_has_every_topic_with_monotonic_timestamps() {
+    let task = common::load_task("stand.toml");
+    let (o, mcap) = opts("mcap_topics", Some(1.0));
+    let s = run_task(&task, &o).unwrap();
+    assert!(s.success);
+    let topics = read_mcap(&mcap);
+    for t in ["/tf", "/scene", "/joint_states", "/touch", "/events"] {
+        let times = topics.get(t).unwrap_or_else(|| panic!("topic {t} missing"));
+        assert!(!times.is_empty());
+        assert!(
+            times.iter().all(|&t| t > wbhold_log::DEFAULT_EPOCH_NS - 1),
+            "{t}: timestamp before the epoch"
+        );
+        assert!(
+            times.windows(2).all(|w| w[0] <= w[1]),
+            "{t}: timestamps not monotonic"
+        );
+    }
+    // 100 Hz logging over 1 s.
+    assert_eq!(topics["/tf"].len(), 100);
+    assert_eq!(topics["/events"].len(), 2, "step start and end");
+    // The independent Python reader agrees.
+    let report = common::validate_mcap_py(&mcap);
+    assert_eq!(report["ok"], true);
+    assert_eq!(report["topics"]["/tf"], 100);
+}
+
+#[test]
+fn cli_run_exits_zero_and_writes_summary_json() {
+    let dir = common::scratch("cli_run");
+    let (mcap, summary) = (dir.join("a.mcap"), dir.join("s.json"));
+    let out = common::wbhold(&[
+        "run",
+        "tasks/stand.toml",
+        "--duration",
+        "1",
+        "--quiet",
+        "--out",
+        mcap.to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("SUCCESS"));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    for key in [
+        "task",
+        "seed",
+        "sim_time_s",
+        "wall_time_s",
+        "real_time_factor",
+        "fell",
+        "success",
+        "steps",
+        "objects",
+    ] {
+        assert!(s.get(key).is_some(), "summary lacks {key}");
+    }
+    assert_eq!(s["fell"], false);
+    assert_eq!(s["steps"][0]["kind"], "hold");
+    assert_eq!(s["objects"][0]["name"], "crate");
+    assert!(s["sim_time_s"].as_f64().unwrap() > 0.999);
+}
+
+#[test]
+fn sigterm_stops_the_run_with_a_valid_log() {
+    let dir = common::scratch("sigterm");
+    let mcap = dir.join("t.mcap");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_wbhold"))
+        .args([
+            "run",
+            "tasks/stand.toml",
+            "--duration",
+            "600",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&mcap)
+        .current_dir(common::repo())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the log exists and has grown (the run is under way).
+    let t0 = std::time::Instant::now();
+    while std::fs::metadata(&mcap).map(|m| m.len()).unwrap_or(0) < 2_000_000 {
+        assert!(t0.elapsed().as_secs() < 120, "run never started logging");
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let kill = std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "interrupted run is not a success"
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("interrupted"));
+    let report = common::validate_mcap_py(&mcap);
+    assert_eq!(report["ok"], true);
+}
+
+#[test]
+fn unstable_simulation_stops_cleanly_with_the_log_finalised() {
+    // A 10 ms timestep with the 1 kHz gains makes the stiff PD loops diverge.
+    let src = std::fs::read_to_string(common::task_path("stand.toml"))
+        .unwrap()
+        .replace("timestep = 0.001", "timestep = 0.01");
+    let dir = common::scratch("unstable");
+    let path = dir.join("unstable.toml");
+    std::fs::write(&path, src).unwrap();
+    let task = wbhold_task::parse_task_file(&path).unwrap();
+    let (mut o, mcap) = opts("unstable_run", Some(10.0));
+    o.task_path = path;
+    let s = run_task(&task, &o).expect("an unstable run still returns a summary");
+    assert!(!s.success);
+    assert!(
+        s.stop_reason.starts_with("unstable") || s.stop_reason == "fell",
+        "{}",
+        s.stop_reason
+    );
+    let report = common::validate_mcap_py(&mcap);
+    assert_eq!(report["ok"], true);
+    let events = read_mcap(&mcap);
+    assert!(events.contains_key("/events"));
+}

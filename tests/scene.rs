@@ -1,0 +1,201 @@
+//! The composed scene: names, actuator model, touch sensors, MJCF export.
+mod common;
+use wbhold::World;
+use wbhold_control::{G1_LEG_JOINTS, G1_UPPER_JOINTS};
+
+#[test]
+fn composed_scene_has_every_named_element() {
+    let task = common::load_task("stand.toml");
+    let sim = wbhold_sim::build(&common::assets(), &task).expect("scene builds");
+    let joints = sim.scalar_joint_names();
+    for j in G1_LEG_JOINTS.iter().chain(G1_UPPER_JOINTS.iter()) {
+        assert!(joints.iter().any(|n| n == j), "joint {j} missing");
+        // Every G1 joint is driven by a torque motor limited to the joint's torque limit.
+        let a = sim.actuator_for_joint(j).expect("actuator");
+        let jr = sim.joint(j).expect("joint");
+        assert_eq!(
+            sim.ctrl_range(a),
+            Some(jr.force_range),
+            "{j}: ctrl range is the torque limit"
+        );
+    }
+    for side in ["left", "right"] {
+        sim.site_id(&format!("{side}_pinch")).expect("pinch site");
+        sim.actuator_id(&format!("{side}_gripper_fingers_actuator"))
+            .expect("gripper actuator");
+        sim.body_id(&format!("{side}_gripper_base"))
+            .expect("gripper attached");
+    }
+    assert_eq!(sim.nu(), 31, "29 G1 motors + 2 gripper actuators");
+    let sensors = sim.sensor_names();
+    for s in wbhold_sim::scene::TOUCH_ZONES {
+        assert!(
+            sensors.iter().any(|n| n == s.sensor),
+            "touch sensor {} missing",
+            s.sensor
+        );
+        sim.site_id(&format!("{}_site", s.sensor))
+            .expect("touch site");
+    }
+    // The rubber hands are gone, the crate and table are in.
+    assert!(sim.geometry().iter().all(|g| !g.name.contains("rubber")));
+    sim.body_id("crate").expect("task object");
+    sim.geom_id("table_top").expect("table prop");
+    assert!((sim.timestep() - 0.001).abs() < 1e-12);
+}
+
+#[test]
+fn pinch_sites_sit_between_the_gripper_pads() {
+    let task = common::load_task("stand.toml");
+    let sim = wbhold_sim::build(&common::assets(), &task).expect("scene builds");
+    for side in ["left", "right"] {
+        let p = sim.site_xpos(sim.site_id(&format!("{side}_pinch")).unwrap());
+        let wrist = sim.xpos(sim.body_id(&format!("{side}_wrist_yaw_link")).unwrap());
+        let d = ((p[0] - wrist[0]).powi(2) + (p[1] - wrist[1]).powi(2) + (p[2] - wrist[2]).powi(2))
+            .sqrt();
+        assert!(
+            (d - 0.197).abs() < 0.002,
+            "{side}: pinch {d:.4} m from the wrist"
+        );
+        // The two pads straddle the pinch point.
+        let a = sim.xpos(sim.body_id(&format!("{side}_gripper_left_pad")).unwrap());
+        let b = sim.xpos(sim.body_id(&format!("{side}_gripper_right_pad")).unwrap());
+        let mid = [
+            (a[0] + b[0]) / 2.0,
+            (a[1] + b[1]) / 2.0,
+            (a[2] + b[2]) / 2.0,
+        ];
+        assert!(
+            (mid[1] - p[1]).abs() < 0.005 && (mid[2] - p[2]).abs() < 0.005,
+            "{side}: {mid:?} vs {p:?}"
+        );
+    }
+}
+
+const TOUCH_TASK: &str = r#"
+[task]
+name = "touch"
+
+[[objects]]
+name = "block"
+shape = "box"
+size = [0.04, 0.04, 0.04]
+mass = 0.3
+pos = [3.0, 3.0, 0.04]
+
+[[steps]]
+kind = "hold"
+duration = 5.0
+"#;
+
+/// Runs the standing robot for `secs` with a small box pushed against the left torso side by
+/// a constant lateral force (or left lying far away); returns the mean touch readings (left
+/// torso, right torso) over the last half.
+fn torso_touch(with_box: bool, secs: f64) -> (f64, f64) {
+    let task = wbhold_task::parse_task_str(TOUCH_TASK, std::path::Path::new("touch.toml")).unwrap();
+    let mut world = World::new(&common::assets(), &task).expect("world");
+    let block = world.sim.body_id("block").unwrap();
+    let free = world.sim.free_joint_qpos("block_free").unwrap();
+    let left = world.sim.sensor("touch_torso_left").unwrap().adr;
+    let right = world.sim.sensor("touch_torso_right").unwrap().adr;
+    // Open the left arm sideways so the box fits between arm and torso.
+    let roll = world
+        .control
+        .upper
+        .group
+        .index_of("left_shoulder_roll_joint")
+        .unwrap();
+    world.control.upper.target[roll] = 1.0;
+    let mut cmd = vec![0.0; world.sim.nu()];
+    for _ in 0..1000 {
+        world.tick(&mut cmd).unwrap();
+    }
+    let torso = world.sim.body_id("torso_link").unwrap();
+    let tq = world.sim.xquat(torso);
+    let tp = world.sim.xpos(torso);
+    if with_box {
+        // Start 2 cm outside the torso's side (half width ≈ 0.11 m) at chest height; a 10 N
+        // push toward the torso (weight carried) brings it into contact.
+        let at = wbhold_sim::scene::quat_rotate(tq, [0.0, 0.11 + 0.04 + 0.02, 0.08]);
+        let q = world.sim.qpos_mut();
+        for k in 0..3 {
+            q[free + k] = tp[k] + at[k];
+        }
+        q[free + 3..free + 7].copy_from_slice(&tq);
+        let push = wbhold_sim::scene::quat_rotate(tq, [0.0, -10.0, 0.0]);
+        world
+            .sim
+            .set_external_wrench(block, [push[0], push[1], push[2] + 0.3 * 9.81], [0.0; 3]);
+    }
+    let n = (secs / 0.001) as usize;
+    let (mut sl, mut sr, mut k) = (0.0, 0.0, 0);
+    for i in 0..n {
+        world.tick(&mut cmd).unwrap();
+        if i >= n / 2 {
+            let s = world.sim.sensordata();
+            sl += s[left];
+            sr += s[right];
+            k += 1;
+        }
+    }
+    if with_box {
+        for c in world.sim.contacts() {
+            let names: Vec<String> = c.geoms.iter().map(|&g| world.sim.geom_name(g)).collect();
+            if names.iter().any(|n| n.contains("block")) {
+                eprintln!(
+                    "contact {names:?} at {:?} force {:.2}",
+                    c.pos, c.normal_force
+                );
+            }
+        }
+    }
+    assert!(!world.fallen());
+    (sl / k as f64, sr / k as f64)
+}
+
+#[test]
+fn torso_touch_sensor_reads_a_pressed_box() {
+    let (l, r) = torso_touch(true, 1.5);
+    assert!(
+        (l - 10.0).abs() < 2.0,
+        "left torso touch reads {l:.2} N with a 10 N push"
+    );
+    assert!(r < 1e-6, "right torso touch reads {r} N with nothing there");
+    let (l0, r0) = torso_touch(false, 1.0);
+    assert!(l0 < 1e-6 && r0 < 1e-6, "no box: {l0} / {r0} N");
+}
+
+#[test]
+fn exported_mjcf_loads_in_mujoco_python_unchanged() {
+    let dir = common::scratch("scene_export");
+    let xml = dir.join("scene.xml");
+    let out = common::wbhold(&["scene", "tasks/stand.toml", "--out", xml.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let task = common::load_task("stand.toml");
+    let sim = wbhold_sim::build(&common::assets(), &task).unwrap();
+    let script = "import mujoco,sys; m=mujoco.MjModel.from_xml_path(sys.argv[1]); \
+        print(mujoco.mj_versionString(), m.nq, m.nv, m.nu, m.nsensor, m.nsite, m.opt.timestep)";
+    let py = std::process::Command::new(common::venv_python())
+        .args(["-c", script, xml.to_str().unwrap()])
+        .output()
+        .expect("python");
+    let stdout = String::from_utf8_lossy(&py.stdout);
+    assert!(
+        py.status.success(),
+        "python failed: {}",
+        String::from_utf8_lossy(&py.stderr)
+    );
+    let expected = format!(
+        "3.17.0 {} {} {} {} {} 0.001",
+        sim.nq(),
+        sim.nv(),
+        sim.nu(),
+        sim.sensor_names().len(),
+        sim.site_names().len()
+    );
+    assert_eq!(stdout.trim(), expected);
+}
