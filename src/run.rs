@@ -6,6 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 use wbhold_control::{ControlError, StandConfig, WholeBody, place_robot};
 use wbhold_log::{Event, GeomShape, GeomVisual, Level, LogError, LogSetup, McapLogger};
+use wbhold_sim::scene::SceneOptions;
 use wbhold_sim::{Assets, GeomKind, Sim, SimError};
 use wbhold_task::{Step, TaskFile};
 
@@ -76,7 +77,37 @@ pub struct World {
 impl World {
     /// Composes the scene, places the robot in its standing pose and starts the controllers.
     pub fn new(assets: &Assets, task: &TaskFile) -> Result<World, RunError> {
-        let mut sim = wbhold_sim::build(assets, task)?;
+        World::with_options(assets, task, SceneOptions::default())
+    }
+
+    /// [`World::new`] with composition options (e.g. a welded pelvis for controller tests).
+    /// A welded pelvis is welded where the robot stands after placement.
+    pub fn with_options(
+        assets: &Assets,
+        task: &TaskFile,
+        opts: SceneOptions,
+    ) -> Result<World, RunError> {
+        if opts.weld_pelvis.is_some() {
+            let free = World::new(assets, task)?;
+            let at = free.sim.xpos(free.pelvis);
+            let mut w = World::build(
+                assets,
+                task,
+                SceneOptions {
+                    weld_pelvis: Some(at),
+                },
+            )?;
+            let base = w.sim.free_joint_qpos("floating_base_joint")?;
+            w.sim.qpos_mut()[base..base + 7]
+                .copy_from_slice(&[at[0], at[1], at[2], 1.0, 0.0, 0.0, 0.0]);
+            w.sim.forward();
+            return Ok(w);
+        }
+        World::build(assets, task, opts)
+    }
+
+    fn build(assets: &Assets, task: &TaskFile, opts: SceneOptions) -> Result<World, RunError> {
+        let mut sim = wbhold_sim::build_with(assets, task, opts)?;
         let mut control = WholeBody::new(&sim, StandConfig::default())?;
         let pose = control.legs.pose_by_name();
         place_robot(

@@ -3,7 +3,9 @@
 //! - [`JointGroup`]: named joints resolved once at start-up to qpos/dof/actuator indices;
 //! - [`StandingController`]: the lower-body standing controller (joint PD + centre-of-mass
 //!   balance through the ankles), the default locomotion mode and the fallback of the policies;
-//! - [`UpperBodyPd`]: waist + arms held by PD with gravity compensation;
+//! - [`UpperBodyController`]: waist + arms, cascaded position–velocity PID with dynamic
+//!   feedforward (and the paper's two baselines);
+//! - [`traj`]: minimum-jerk and spline references with consistent q, q̇, q̈;
 //! - [`Grippers`]: 2F-85 position commands;
 //! - [`WholeBody`]: all of the above writing one torque command per tick.
 //!
@@ -13,7 +15,10 @@
 use wbhold_sim::{Sim, SimError};
 
 mod standing;
+pub mod traj;
+mod upper;
 pub use standing::{StandConfig, StandingController};
+pub use upper::{CASCADE_GAINS, CascadeGains, UpperBodyController, Variant};
 
 /// Errors of the control crate.
 #[derive(Debug, thiserror::Error)]
@@ -128,53 +133,6 @@ pub struct Gains {
     pub kd: f64,
 }
 
-/// Default upper-body PD gains (waist yaw/roll/pitch, shoulder ×3, elbow, wrist ×3), measured to
-/// hold the arms with little sag (`../shared/notes/homie-on-menagerie.md`).
-pub const UPPER_GAINS: [Gains; 17] = {
-    const W: Gains = Gains {
-        kp: 1000.0,
-        kd: 20.0,
-    };
-    const S: Gains = Gains {
-        kp: 600.0,
-        kd: 10.0,
-    };
-    const E: Gains = Gains { kp: 300.0, kd: 4.0 };
-    const R: Gains = Gains { kp: 60.0, kd: 1.5 };
-    [W, W, W, S, S, S, E, R, R, R, S, S, S, E, R, R, R]
-};
-
-/// Upper body held at joint targets by PD plus gravity (and Coriolis) compensation from the
-/// model's bias forces at the measured state.
-#[derive(Debug, Clone)]
-pub struct UpperBodyPd {
-    pub group: JointGroup,
-    pub gains: Vec<Gains>,
-    pub target: Vec<f64>,
-}
-
-impl UpperBodyPd {
-    pub fn new(sim: &Sim) -> Result<UpperBodyPd, ControlError> {
-        let group = JointGroup::new(sim, &G1_UPPER_JOINTS)?;
-        let mut target = vec![0.0; group.len()];
-        group.read_positions(sim, &mut target);
-        Ok(UpperBodyPd {
-            group,
-            gains: UPPER_GAINS.to_vec(),
-            target,
-        })
-    }
-
-    /// Writes the upper-body torques into `cmd` (indexed by actuator).
-    pub fn compute(&self, sim: &Sim, cmd: &mut [f64]) {
-        let (q, v, bias) = (sim.qpos(), sim.qvel(), sim.qfrc_bias());
-        for ((j, g), &qd) in self.group.joints.iter().zip(&self.gains).zip(&self.target) {
-            let tau = g.kp * (qd - q[j.qpos]) - g.kd * v[j.dof] + bias[j.dof];
-            cmd[j.actuator] = tau.clamp(-j.tau_max, j.tau_max);
-        }
-    }
-}
-
 /// The two 2F-85 grippers: ctrl 0 is open, 255 closed (menagerie's scaling).
 #[derive(Debug, Clone)]
 pub struct Grippers {
@@ -201,11 +159,11 @@ impl Grippers {
     }
 }
 
-/// Standing legs + PD upper body + grippers.
+/// Standing legs + upper-body controller + grippers.
 #[derive(Debug, Clone)]
 pub struct WholeBody {
     pub legs: StandingController,
-    pub upper: UpperBodyPd,
+    pub upper: UpperBodyController,
     pub grippers: Grippers,
 }
 
@@ -213,7 +171,7 @@ impl WholeBody {
     pub fn new(sim: &Sim, cfg: StandConfig) -> Result<WholeBody, ControlError> {
         Ok(WholeBody {
             legs: StandingController::new(sim, cfg)?,
-            upper: UpperBodyPd::new(sim)?,
+            upper: UpperBodyController::new(sim, Variant::Full)?,
             grippers: Grippers::new(sim)?,
         })
     }

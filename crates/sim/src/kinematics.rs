@@ -151,6 +151,29 @@ impl Kinematics {
         }
     }
 
+    /// Rigid-body inverse dynamics at the scratch state without constraints or collisions:
+    /// M(q)·q̈ + C(q, q̇)·q̇ + G(q), rotor armature included, into `out` (length nv). Recomputes
+    /// kinematics and CoM velocities from qpos/qvel first; costs no collision detection.
+    ///
+    /// # Panics
+    /// If `out` is not nv long.
+    pub fn rne(&mut self, out: &mut [f64]) {
+        assert!(out.len() == self.nv());
+        let m: *const mujoco_c::mjModel = self.model.inner.ffi();
+        // SAFETY: model and data match; `out` holds nv values.
+        unsafe {
+            let d = self.data.ffi_mut();
+            mujoco_c::mj_kinematics(m, d);
+            mujoco_c::mj_comPos(m, d);
+            mujoco_c::mj_comVel(m, d);
+            mujoco_c::mj_rne(m, d, 1, out.as_mut_ptr());
+        }
+        let arm = self.model.inner.dof_armature();
+        for ((o, a), qa) in out.iter_mut().zip(arm).zip(self.data.qacc()) {
+            *o += a * qa;
+        }
+    }
+
     /// Inverse dynamics at the scratch state (qpos, qvel, qacc): the generalized forces
     /// M(q)·q̈ + C(q, q̇)·q̇ + G(q) (plus passive and constraint terms MuJoCo includes) into `out`.
     ///

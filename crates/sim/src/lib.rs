@@ -20,8 +20,17 @@ use wbhold_task::TaskFile;
 
 /// Composes and compiles the scene of a task, ready to step.
 pub fn build(assets: &Assets, task: &TaskFile) -> Result<Sim, SimError> {
+    build_with(assets, task, scene::SceneOptions::default())
+}
+
+/// [`build`] with composition options.
+pub fn build_with(
+    assets: &Assets,
+    task: &TaskFile,
+    opts: scene::SceneOptions,
+) -> Result<Sim, SimError> {
     check_mujoco_version()?;
-    let mut spec = scene::compose(assets, task)?;
+    let mut spec = scene::compose_with(assets, task, opts)?;
     let model = scene::compile(&mut spec)?;
     Sim::new(model)
 }

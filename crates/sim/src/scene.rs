@@ -102,8 +102,25 @@ const TOUCH_MARGIN: f64 = 0.006;
 /// Upper edge of the lateral torso zones in the torso frame (the shoulder joints sit at 0.248).
 const LATERAL_TOP_Z: f64 = 0.22;
 
+/// Options of the composition that are not part of a task file (tests, experiments).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SceneOptions {
+    /// Weld the pelvis, upright, to this world position: isolates the upper body from balance
+    /// in controller tests.
+    pub weld_pelvis: Option<[f64; 3]>,
+}
+
 /// Builds the composed scene for a task. The returned spec compiles with [`compile`].
 pub fn compose(assets: &Assets, task: &TaskFile) -> Result<MjSpec, SimError> {
+    compose_with(assets, task, SceneOptions::default())
+}
+
+/// [`compose`] with extra options.
+pub fn compose_with(
+    assets: &Assets,
+    task: &TaskFile,
+    opts: SceneOptions,
+) -> Result<MjSpec, SimError> {
     let g1_dir = assets.verified_dir("unitree_g1/")?;
     let gripper_dir = assets.verified_dir("robotiq_2f85/")?;
     let mut spec = load_spec(&g1_dir.join("g1.xml"))?;
@@ -145,6 +162,17 @@ pub fn compose(assets: &Assets, task: &TaskFile) -> Result<MjSpec, SimError> {
     add_objects(&mut spec, task)?;
     add_props(&mut spec, task)?;
     add_touch_sensors(&mut spec)?;
+    if let Some(p) = opts.weld_pelvis {
+        let eq = spec.add_equality();
+        eq.set_type(mujoco_rs::mujoco_c::mjtEq::mjEQ_WELD);
+        eq.set_objtype(MjtObjBase::mjOBJ_BODY);
+        eq.set_name1("pelvis");
+        // data: anchor (3), pose of body2 (the world) in body1's frame (pos 3, quat 4), torque
+        // scale.
+        let data = eq.data_mut();
+        data[..11].copy_from_slice(&[0.0, 0.0, 0.0, -p[0], -p[1], -p[2], 1.0, 0.0, 0.0, 0.0, 1.0]);
+        eq.with_solref([0.002, 1.0]);
+    }
     Ok(spec)
 }
 
