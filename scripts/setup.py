@@ -34,7 +34,8 @@ SOURCES = {
     "menagerie": "https://raw.githubusercontent.com/google-deepmind/mujoco_menagerie/{commit}/{path}",
     "unitree_mujoco": "https://raw.githubusercontent.com/unitreerobotics/unitree_mujoco/{commit}/{path}",
 }
-PY_PACKAGES = ["mcap==1.6.0", "mcap-protobuf-support==0.6.0", "foxglove-schemas-protobuf==0.4.0"]
+PY_PACKAGES = ["mcap==1.6.0", "mcap-protobuf-support==0.6.0", "foxglove-schemas-protobuf==0.4.0",
+               "matplotlib==3.11.2"]
 
 
 def say(msg: str) -> None:

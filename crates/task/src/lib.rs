@@ -60,6 +60,11 @@ impl TaskFile {
     pub fn total_duration(&self) -> f64 {
         self.steps.iter().filter_map(Step::duration).sum()
     }
+
+    /// Expected run time: fixed durations plus, for walks by distance, distance / speed.
+    pub fn expected_duration(&self) -> f64 {
+        self.steps.iter().map(Step::expected_duration).sum()
+    }
 }
 
 /// `[task]`
@@ -234,6 +239,53 @@ pub enum PropKind {
 pub enum Step {
     /// Stand and hold the current grasp for `duration` seconds.
     Hold { duration: f64 },
+    /// Stand still under the standing controller (no policy) for `duration` seconds.
+    Stand { duration: f64 },
+    /// Walk with a velocity command (heading frame) for a time or a distance.
+    Walk(Walk),
+}
+
+/// Which locomotion policy walks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PolicyName {
+    #[default]
+    Homie,
+    Amo,
+}
+
+impl PolicyName {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PolicyName::Homie => "homie",
+            PolicyName::Amo => "amo",
+        }
+    }
+}
+
+/// How long a walk lasts.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WalkUntil {
+    /// Seconds.
+    Duration(f64),
+    /// Metres travelled by the pelvis in the horizontal plane.
+    Distance(f64),
+}
+
+/// A `walk` step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Walk {
+    /// Forward velocity command (m/s).
+    pub vx: f64,
+    /// Lateral velocity command (m/s, left positive).
+    pub vy: f64,
+    /// Yaw-rate command (rad/s, counter-clockwise positive).
+    pub yaw_rate: f64,
+    pub until: WalkUntil,
+    pub policy: PolicyName,
+    /// Give up (step fails) after this many seconds; default: twice the expected time + 5 s.
+    pub timeout: Option<f64>,
 }
 
 impl Step {
@@ -241,13 +293,30 @@ impl Step {
     pub fn kind_name(&self) -> &'static str {
         match self {
             Step::Hold { .. } => "hold",
+            Step::Stand { .. } => "stand",
+            Step::Walk(_) => "walk",
+        }
+    }
+
+    /// Expected duration (s): the fixed duration, or distance over commanded speed.
+    pub fn expected_duration(&self) -> f64 {
+        match self {
+            Step::Walk(w) => match w.until {
+                WalkUntil::Duration(d) => d,
+                WalkUntil::Distance(d) => d / w.vx.hypot(w.vy).max(1e-6),
+            },
+            other => other.duration().unwrap_or(0.0),
         }
     }
 
     /// Fixed duration in seconds, if the step has one.
     pub fn duration(&self) -> Option<f64> {
         match self {
-            Step::Hold { duration } => Some(*duration),
+            Step::Hold { duration } | Step::Stand { duration } => Some(*duration),
+            Step::Walk(w) => match w.until {
+                WalkUntil::Duration(d) => Some(d),
+                WalkUntil::Distance(_) => None,
+            },
         }
     }
 }

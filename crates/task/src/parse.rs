@@ -11,6 +11,7 @@ use crate::value::{
     uint,
 };
 use crate::{
+    PolicyName, Walk, WalkUntil,
     EndEffector, ObjectSpec, PropKind, PropSpec, RobotBody, RobotOptions, Shape, SimOptions, Step,
     TaskFile, TaskMeta,
 };
@@ -609,11 +610,93 @@ struct StepKindDef {
     parse: fn(&Ctx<'_>, &Table<'_, '_>) -> R<Step>,
 }
 
-const STEP_KINDS: &[StepKindDef] = &[StepKindDef {
-    name: "hold",
-    keys: &["kind", "duration"],
-    parse: step_hold,
-}];
+const STEP_KINDS: &[StepKindDef] = &[
+    StepKindDef {
+        name: "hold",
+        keys: &["kind", "duration"],
+        parse: step_hold,
+    },
+    StepKindDef {
+        name: "stand",
+        keys: &["kind", "duration"],
+        parse: step_stand,
+    },
+    StepKindDef {
+        name: "walk",
+        keys: &["kind", "vx", "vy", "yaw_rate", "duration", "distance", "policy", "timeout"],
+        parse: step_walk,
+    },
+];
+
+fn step_stand(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Step> {
+    Ok(Step::Stand {
+        duration: duration(ctx, t)?,
+    })
+}
+
+const VEL_ALLOWED: &str = "a finite number (m/s)";
+const YAW_RATE_ALLOWED: &str = "a finite number (rad/s)";
+
+fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Step> {
+    let vel = |key: &str, allowed: &str| -> R<f64> {
+        Ok(t.opt(key, |f, v| crate::value::number_with(ctx, f, v, Check::Finite, Some(allowed)))?
+            .unwrap_or(0.0))
+    };
+    let vx = vel("vx", VEL_ALLOWED)?;
+    let vy = vel("vy", VEL_ALLOWED)?;
+    let yaw_rate = vel("yaw_rate", YAW_RATE_ALLOWED)?;
+    let dist_allowed = "a finite number > 0 (metres)";
+    let dur = t.opt("duration", |f, v| {
+        crate::value::number_with(ctx, f, v, Check::Positive, Some("a finite number > 0 (seconds)"))
+    })?;
+    let dist = t.opt("distance", |f, v| {
+        crate::value::number_with(ctx, f, v, Check::Positive, Some(dist_allowed))
+    })?;
+    let until = match (dur, dist) {
+        (Some(d), None) => WalkUntil::Duration(d),
+        (None, Some(d)) => {
+            if vx == 0.0 && vy == 0.0 {
+                return Err(t.missing(
+                    ctx,
+                    "vx",
+                    "a nonzero vx or vy: a walk by distance needs a translation command".to_owned(),
+                ));
+            }
+            WalkUntil::Distance(d)
+        }
+        (Some(_), Some(_)) => {
+            let span = t.get("distance").map(|v| v.span()).unwrap_or(t.span.clone());
+            return Err(ctx.diag(
+                span,
+                t.child("distance"),
+                "give either \"duration\" or \"distance\", not both",
+                Some("exactly one of: duration (s), distance (m)".to_owned()),
+            ));
+        }
+        (None, None) => {
+            return Err(t.missing(
+                ctx,
+                "duration",
+                "exactly one of: duration (s), distance (m)".to_owned(),
+            ));
+        }
+    };
+    let policies = [("homie", PolicyName::Homie), ("amo", PolicyName::Amo)];
+    let policy = t
+        .opt("policy", |f, v| enum_value(ctx, f, v, &policies))?
+        .unwrap_or_default();
+    let timeout = t.opt("timeout", |f, v| {
+        crate::value::number_with(ctx, f, v, Check::Positive, Some("a finite number > 0 (seconds)"))
+    })?;
+    Ok(Step::Walk(Walk {
+        vx,
+        vy,
+        yaw_rate,
+        until,
+        policy,
+        timeout,
+    }))
+}
 
 fn step_kind_names() -> Vec<&'static str> {
     STEP_KINDS.iter().map(|d| d.name).collect()

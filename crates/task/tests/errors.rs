@@ -298,9 +298,24 @@ fn unknown_prop_kind() {
 
 #[test]
 fn unknown_step_kind() {
-    let src = "[task]\nname = \"t\"\n[[steps]]\nkind = \"hold\"\nduration = 1\n[[steps]]\nkind = \"walk\"\n";
+    let src = "[task]\nname = \"t\"\n[[steps]]\nkind = \"hold\"\nduration = 1\n[[steps]]\nkind = \"jog\"\n";
     let d = err(src);
-    check(&d, "steps[1].kind", 7, 8, &["\"hold\""]);
+    check(&d, "steps[1].kind", 7, 8, &["\"hold\"", "\"stand\"", "\"walk\""]);
+}
+
+#[test]
+fn walk_needs_exactly_one_of_duration_and_distance() {
+    let head = "[task]\nname = \"t\"\n[[steps]]\nkind = \"walk\"\nvx = 0.5\n";
+    let d = err(head);
+    check(&d, "steps[0].duration", 3, 1, &["duration", "distance"]);
+    let d = err(&format!("{head}duration = 2\ndistance = 1\n"));
+    check(&d, "steps[0].distance", 7, 12, &["exactly one"]);
+    let d = err("[task]\nname = \"t\"\n[[steps]]\nkind = \"walk\"\ndistance = 1\n");
+    check(&d, "steps[0].vx", 3, 1, &["nonzero vx or vy"]);
+    let d = err(&format!("{head}duration = 2\npolicy = \"hoMIE\"\n"));
+    check(&d, "steps[0].policy", 7, 10, &["\"homie\"", "\"amo\""]);
+    let d = err(&format!("{head}duration = 2\nspeed = 1\n"));
+    check(&d, "steps[0].speed", 7, 1, &["\"vx\"", "\"yaw_rate\""]);
 }
 
 #[test]
