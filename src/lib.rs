@@ -1,6 +1,7 @@
 //! The `wbhold` application: running tasks (the simulation loop, logging, summary).
 //! The command line lives in `main.rs`; everything it does is here so tests can call it.
 pub mod run;
+pub mod sequencer;
 pub mod summary;
 
 pub use run::{RunError, RunOptions, StopReason, World, run_task};

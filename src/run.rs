@@ -1,5 +1,6 @@
 //! Running a task: the simulation thread's loop, the MCAP log, the summary.
-use crate::summary::{ObjectPose, StepResult, Summary};
+use crate::sequencer::{SeqState, Sequencer};
+use crate::summary::{ObjectPose, Summary};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -8,7 +9,7 @@ use wbhold_control::{ControlError, StandConfig, WholeBody, place_robot};
 use wbhold_log::{Event, GeomShape, GeomVisual, Level, LogError, LogSetup, McapLogger};
 use wbhold_sim::scene::SceneOptions;
 use wbhold_sim::{Assets, GeomKind, Sim, SimError};
-use wbhold_task::{Step, TaskFile};
+use wbhold_task::{TaskFile, Walk};
 
 /// Pelvis height under which the robot counts as fallen (m).
 pub const FALL_HEIGHT: f64 = 0.5;
@@ -26,6 +27,8 @@ pub enum RunError {
     Log(#[from] LogError),
     #[error("{0}")]
     Io(String),
+    #[error("{0}")]
+    Unsupported(String),
 }
 
 /// Options of one run.
@@ -49,6 +52,8 @@ pub struct RunOptions {
 #[derive(Debug, Clone, PartialEq)]
 pub enum StopReason {
     Completed,
+    /// A step failed; its result says why.
+    StepFailed,
     Fell,
     Interrupted,
     Unstable(String),
@@ -58,6 +63,7 @@ impl StopReason {
     pub fn label(&self) -> String {
         match self {
             StopReason::Completed => "completed".into(),
+            StopReason::StepFailed => "step failed".into(),
             StopReason::Fell => "fell".into(),
             StopReason::Interrupted => "interrupted".into(),
             StopReason::Unstable(why) => format!("unstable: {why}"),
@@ -140,6 +146,22 @@ impl World {
         self.control.compute(&self.sim, cmd);
         self.sim.ctrl_mut().copy_from_slice(cmd);
         self.sim.step2()
+    }
+
+    /// Keep the current stance and grasps (standing controller).
+    pub fn hold_still(&mut self) {
+        self.stand();
+    }
+
+    /// Standing controller on the legs.
+    pub fn stand(&mut self) {}
+
+    /// Start walking with a velocity command.
+    pub fn walk(&mut self, walk: &Walk) -> Result<(), RunError> {
+        Err(RunError::Unsupported(format!(
+            "walk steps need a locomotion policy; `{}` is not wired in yet",
+            walk.policy.as_str()
+        )))
     }
 
     /// Pelvis height (m) and tilt from upright (degrees).
@@ -309,59 +331,40 @@ pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError>
     let mut logger = McapLogger::create(&mcap_path, setup)?;
 
     let dt = world.sim.timestep();
-    let total = opts.duration.unwrap_or_else(|| task.total_duration());
-    let total_ticks = (total / dt).round() as u64;
+    let expected = opts.duration.unwrap_or_else(|| task.expected_duration());
+    let cap_ticks = opts.duration.map(|d| (d / dt).round() as u64);
     let log_every = ((1.0 / task.sim.log_rate_hz) / dt).round().max(1.0) as u64;
-    let progress = make_progress(opts.progress, total);
+    let progress = make_progress(opts.progress, expected);
 
-    // Step schedule: (start tick, end tick) per step, cut to the run length.
-    let mut schedule = Vec::new();
-    let mut t_tick = 0u64;
-    for step in &task.steps {
-        let len = (step.duration().unwrap_or(0.0) / dt).round() as u64;
-        schedule.push((t_tick, t_tick + len));
-        t_tick += len;
-    }
-
+    let mut seq = Sequencer::new(&task.steps);
     let mut cmd = vec![0.0; world.sim.nu()];
-    let mut results: Vec<StepResult> = Vec::new();
-    let mut current: Option<usize> = None;
     let mut reason = StopReason::Completed;
     let pelvis0 = world.sim.xpos(world.pelvis);
     let mut pelvis_at_1s = None;
     let mut max_drift: f64 = 0.0;
     let one_second = (1.0 / dt).round() as u64;
+    let mut fell = false;
 
     let mut tick = 0u64;
     let loop_result: Result<(), RunError> = (|| {
-        while tick < total_ticks {
-            // Step bookkeeping.
-            let active = schedule.iter().position(|&(s, e)| tick >= s && tick < e);
-            if active != current {
-                if let Some(i) = current {
-                    finish_step(
-                        &mut logger,
-                        &mut results,
-                        task,
-                        i,
-                        world.sim.time(),
-                        true,
-                        "",
-                    )?;
+        loop {
+            if cap_ticks.is_some_and(|c| tick >= c) {
+                seq.cut(&world, &mut logger)?;
+                break;
+            }
+            match seq.update(&mut world, &mut logger)? {
+                SeqState::Running => {}
+                SeqState::Failed => {
+                    reason = StopReason::StepFailed;
+                    break;
                 }
-                if let Some(i) = active {
-                    logger.event(Event {
-                        time: world.sim.time(),
-                        level: Level::Info,
-                        name: "step_start".into(),
-                        message: format!("step {i} ({}) starts", task.steps[i].kind_name()),
-                    })?;
-                    results.push(StepResult::started(i, &task.steps[i], world.sim.time()));
-                }
-                current = active;
+                // With --duration longer than the steps, keep standing until it is reached.
+                SeqState::Finished if cap_ticks.is_some() => {}
+                SeqState::Finished => break,
             }
             if opts.stop.load(Ordering::Relaxed) {
                 reason = StopReason::Interrupted;
+                seq.abort(&world, &mut logger, "interrupted")?;
                 break;
             }
             if let Err(e) = world.tick(&mut cmd) {
@@ -369,6 +372,7 @@ pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError>
                     SimError::Unstable { reason, .. } => StopReason::Unstable(reason),
                     other => return Err(other.into()),
                 };
+                seq.abort(&world, &mut logger, &reason.label())?;
                 break;
             }
             tick += 1;
@@ -382,10 +386,12 @@ pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError>
                 pelvis_at_1s = Some(p);
             }
             if let Some(p1) = pelvis_at_1s {
-                max_drift = max_drift.max(((p[0] - p1[0]).powi(2) + (p[1] - p1[1]).powi(2)).sqrt());
+                max_drift = max_drift.max((p[0] - p1[0]).hypot(p[1] - p1[1]));
             }
             if world.fallen() {
+                fell = true;
                 reason = StopReason::Fell;
+                seq.abort(&world, &mut logger, "the robot fell")?;
                 break;
             }
             if let Some(pb) = &progress
@@ -410,10 +416,6 @@ pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError>
         return Err(e);
     }
     let ok = reason == StopReason::Completed;
-    if let Some(i) = current {
-        let msg = if ok { String::new() } else { reason.label() };
-        finish_step(&mut logger, &mut results, task, i, time, ok, &msg)?;
-    }
     if !ok {
         logger.event(Event {
             time,
@@ -437,7 +439,6 @@ pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError>
         })
         .collect();
     let wall_s = wall.elapsed().as_secs_f64();
-    let fell = world.fallen() || reason == StopReason::Fell;
     Ok(Summary {
         task: task.task.name.clone(),
         task_file: opts.task_path.display().to_string(),
@@ -448,7 +449,7 @@ pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError>
         fell,
         success: ok && !fell,
         stop_reason: reason.label(),
-        steps: results,
+        steps: seq.results,
         objects,
         pelvis_start: pelvis0,
         pelvis_end: world.sim.xpos(world.pelvis),
@@ -456,34 +457,6 @@ pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError>
         mcap: stats.path.display().to_string(),
         mcap_messages: stats.messages,
     })
-}
-
-fn finish_step(
-    logger: &mut McapLogger,
-    results: &mut [StepResult],
-    task: &TaskFile,
-    i: usize,
-    time: f64,
-    ok: bool,
-    message: &str,
-) -> Result<(), RunError> {
-    let kind = task.steps.get(i).map(Step::kind_name).unwrap_or("?");
-    logger.event(Event {
-        time,
-        level: if ok { Level::Info } else { Level::Error },
-        name: if ok { "step_end" } else { "step_failed" }.into(),
-        message: if ok {
-            format!("step {i} ({kind}) done")
-        } else {
-            format!("step {i} ({kind}) failed: {message}")
-        },
-    })?;
-    if let Some(r) = results.iter_mut().rev().find(|r| r.index == i) {
-        r.end_s = Some(time);
-        r.ok = ok;
-        r.message = message.to_string();
-    }
-    Ok(())
 }
 
 fn make_progress(enabled: bool, total_s: f64) -> Option<indicatif::ProgressBar> {
