@@ -11,9 +11,8 @@ use crate::value::{
     uint,
 };
 use crate::{
-    PolicyName, Walk, WalkUntil,
-    EndEffector, ObjectSpec, PropKind, PropSpec, RobotBody, RobotOptions, Shape, SimOptions, Step,
-    TaskFile, TaskMeta,
+    EndEffector, ObjectSpec, PolicyName, PropKind, PropSpec, RobotBody, RobotOptions, Shape,
+    SimOptions, Step, TaskFile, TaskMeta, Walk, WalkUntil,
 };
 
 const ROOT_KEYS: &[&str] = &["task", "robot", "sim", "objects", "props", "steps"];
@@ -623,7 +622,9 @@ const STEP_KINDS: &[StepKindDef] = &[
     },
     StepKindDef {
         name: "walk",
-        keys: &["kind", "vx", "vy", "yaw_rate", "duration", "distance", "policy", "timeout"],
+        keys: &[
+            "kind", "vx", "vy", "yaw_rate", "duration", "distance", "policy", "timeout",
+        ],
         parse: step_walk,
     },
 ];
@@ -639,15 +640,23 @@ const YAW_RATE_ALLOWED: &str = "a finite number (rad/s)";
 
 fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Step> {
     let vel = |key: &str, allowed: &str| -> R<f64> {
-        Ok(t.opt(key, |f, v| crate::value::number_with(ctx, f, v, Check::Finite, Some(allowed)))?
-            .unwrap_or(0.0))
+        Ok(t.opt(key, |f, v| {
+            crate::value::number_with(ctx, f, v, Check::Finite, Some(allowed))
+        })?
+        .unwrap_or(0.0))
     };
     let vx = vel("vx", VEL_ALLOWED)?;
     let vy = vel("vy", VEL_ALLOWED)?;
     let yaw_rate = vel("yaw_rate", YAW_RATE_ALLOWED)?;
     let dist_allowed = "a finite number > 0 (metres)";
     let dur = t.opt("duration", |f, v| {
-        crate::value::number_with(ctx, f, v, Check::Positive, Some("a finite number > 0 (seconds)"))
+        crate::value::number_with(
+            ctx,
+            f,
+            v,
+            Check::Positive,
+            Some("a finite number > 0 (seconds)"),
+        )
     })?;
     let dist = t.opt("distance", |f, v| {
         crate::value::number_with(ctx, f, v, Check::Positive, Some(dist_allowed))
@@ -665,7 +674,10 @@ fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Step> {
             WalkUntil::Distance(d)
         }
         (Some(_), Some(_)) => {
-            let span = t.get("distance").map(|v| v.span()).unwrap_or(t.span.clone());
+            let span = t
+                .get("distance")
+                .map(|v| v.span())
+                .unwrap_or(t.span.clone());
             return Err(ctx.diag(
                 span,
                 t.child("distance"),
@@ -686,7 +698,13 @@ fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Step> {
         .opt("policy", |f, v| enum_value(ctx, f, v, &policies))?
         .unwrap_or_default();
     let timeout = t.opt("timeout", |f, v| {
-        crate::value::number_with(ctx, f, v, Check::Positive, Some("a finite number > 0 (seconds)"))
+        crate::value::number_with(
+            ctx,
+            f,
+            v,
+            Check::Positive,
+            Some("a finite number > 0 (seconds)"),
+        )
     })?;
     Ok(Step::Walk(Walk {
         vx,

@@ -300,7 +300,13 @@ fn unknown_prop_kind() {
 fn unknown_step_kind() {
     let src = "[task]\nname = \"t\"\n[[steps]]\nkind = \"hold\"\nduration = 1\n[[steps]]\nkind = \"jog\"\n";
     let d = err(src);
-    check(&d, "steps[1].kind", 7, 8, &["\"hold\"", "\"stand\"", "\"walk\""]);
+    check(
+        &d,
+        "steps[1].kind",
+        7,
+        8,
+        &["\"hold\"", "\"stand\"", "\"walk\""],
+    );
 }
 
 #[test]
