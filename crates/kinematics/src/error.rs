@@ -30,7 +30,9 @@ pub enum QpError {
         pivot: f64,
         max_diagonal: f64,
     },
-    #[error("QP solver did not converge in {iterations} iterations (projected gradient {residual:e})")]
+    #[error(
+        "QP solver did not converge in {iterations} iterations (projected gradient {residual:e})"
+    )]
     NoConvergence { iterations: usize, residual: f64 },
 }
 
@@ -45,6 +47,8 @@ pub enum IkError {
     DuplicateJoint(String),
     #[error("joint `{0}` is not a scalar (hinge/slide) joint, it cannot be an IK variable")]
     NotScalarJoint(String),
+    #[error("joint `{0}` is not one of the IK joints")]
+    NotAnIkJoint(String),
     #[error("the IK joint set is empty")]
     EmptyJointSet,
     #[error("{what} has length {found}, expected {expected}")]
@@ -67,7 +71,9 @@ pub enum IkError {
     },
     #[error("quaternion {0:?} cannot be normalised")]
     BadQuaternion([f64; 4]),
-    #[error("task `{0}` has no target")]
+    #[error("the frame was not registered with this configuration (Configuration::site/body)")]
+    UnknownFrame,
+    #[error("the frame task on {0} has no target")]
     NoTarget(String),
     #[error(
         "joint limits are infeasible for `{joint}` at this step: Δq must lie in [{lower}, {upper}]"

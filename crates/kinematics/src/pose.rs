@@ -253,7 +253,11 @@ mod tests {
                 let plus = log_so3(&(exp_so3(&d) * r));
                 let minus = log_so3(&(exp_so3(&-d) * r));
                 let fd = (plus - minus) / (2.0 * h);
-                assert!((fd - jinv.column(k)).norm() < 1e-6, "{phi}: {fd} vs {}", jinv.column(k));
+                assert!(
+                    (fd - jinv.column(k)).norm() < 1e-6,
+                    "{phi}: {fd} vs {}",
+                    jinv.column(k)
+                );
             }
         }
     }
