@@ -1,5 +1,9 @@
 //! The `wbhold` application: running tasks (the simulation loop, logging, summary).
 //! The command line lives in `main.rs`; everything it does is here so tests can call it.
+pub mod arm;
+pub mod experiments;
+pub mod ik_cmd;
+pub mod report;
 pub mod run;
 pub mod sequencer;
 pub mod summary;

@@ -40,12 +40,77 @@ enum Command {
     },
     /// Validate a task file (and compose its scene) without running it.
     Check { task: PathBuf },
+    /// Solve IK targets from a task's initial pose (reachability). Exit 0 only if all converged.
+    Ik {
+        task: PathBuf,
+        /// JSON list of targets: [{"site", "frame": "world"|"pelvis"|"torso_link", "pos", "quat"?}].
+        #[arg(long)]
+        targets: PathBuf,
+        /// Where to write the per-target results (JSON).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Run an experiment and write results.json, results.md, results.csv and PNG plots.
+    Experiment {
+        #[command(subcommand)]
+        which: Experiment,
+    },
     /// Write the composed scene of a task as MJCF, loadable by MuJoCo's viewer and bindings.
     Scene {
         task: PathBuf,
         #[arg(long)]
         out: PathBuf,
     },
+}
+
+#[derive(Subcommand, Debug)]
+enum Experiment {
+    /// Table I: the left pinch point reaches 10 static targets, per controller variant.
+    Reach(ArmArgs),
+    /// Fig. 6: the left pinch point follows a 0.1 m circle in the world y-z plane.
+    Circle(ArmArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct ArmArgs {
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Task file giving the scene (default tasks/stand.toml).
+    #[arg(long, default_value = "tasks/stand.toml")]
+    task: PathBuf,
+    /// Controller variants, comma-separated: full, no_vel_pid, pd.
+    #[arg(long, value_delimiter = ',', default_value = "full,no_vel_pid,pd")]
+    variants: Vec<String>,
+    /// IK rate of the reference generation (Hz).
+    #[arg(long, default_value_t = 100.0)]
+    ik_rate: f64,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+fn arm_options(a: &ArmArgs) -> Result<wbhold::experiments::ArmExperiment> {
+    let variants = a
+        .variants
+        .iter()
+        .map(|v| {
+            wbhold_control::Variant::parse(v)
+                .with_context(|| format!("unknown variant `{v}`; allowed: full, no_vel_pid, pd"))
+        })
+        .collect::<Result<_>>()?;
+    let mut o = wbhold::experiments::ArmExperiment {
+        variants,
+        ..Default::default()
+    };
+    if !(a.ik_rate.is_finite() && a.ik_rate > 0.0 && a.ik_rate <= 1000.0) {
+        bail!("--ik-rate must be in (0, 1000] Hz, got {}", a.ik_rate);
+    }
+    o.ik_rate = a.ik_rate;
+    if let Some(t) = a.threads {
+        o.threads = t.max(1);
+    }
+    Ok(o)
 }
 
 fn main() -> std::process::ExitCode {
@@ -113,6 +178,34 @@ fn real_main() -> Result<bool> {
                 parsed.steps.len(),
                 parsed.total_duration()
             );
+            Ok(true)
+        }
+        Command::Ik { task, targets, out } => {
+            let parsed = wbhold_task::parse_task_file(&task)?;
+            let report = wbhold::ik_cmd::run_ik(&parsed, &targets, &out)
+                .with_context(|| format!("solving the IK targets of {}", task.display()))?;
+            print!("{}", report.render());
+            println!("wrote {}", out.display());
+            Ok(report.converged == report.total)
+        }
+        Command::Experiment { which } => {
+            let (name, args) = match &which {
+                Experiment::Reach(a) => ("reach", a),
+                Experiment::Circle(a) => ("circle", a),
+            };
+            let opts = arm_options(args)?;
+            let task = wbhold_task::parse_task_file(&args.task)?;
+            match which {
+                Experiment::Reach(_) => {
+                    wbhold::experiments::reach(&task, &opts, &args.out)?;
+                }
+                Experiment::Circle(_) => {
+                    wbhold::experiments::circle(&task, &opts, &args.out)?;
+                }
+            }
+            let md = std::fs::read_to_string(args.out.join("results.md")).unwrap_or_default();
+            println!("{md}");
+            println!("{name}: results in {}", args.out.display());
             Ok(true)
         }
         Command::Scene { task, out } => {

@@ -90,7 +90,7 @@ impl JointSpline {
         assert!(points.iter().all(|p| p.len() == dim));
         let n = points.len();
         let mut tangents = vec![vec![0.0; dim]; n];
-        for i in 0..n {
+        for (i, tangent) in tangents.iter_mut().enumerate() {
             let (a, b, span) = if i == 0 {
                 (0, 1, step)
             } else if i == n - 1 {
@@ -101,8 +101,8 @@ impl JointSpline {
             if rest_ends && (i == 0 || i == n - 1) {
                 continue;
             }
-            for k in 0..dim {
-                tangents[i][k] = (points[b][k] - points[a][k]) / span;
+            for (k, t) in tangent.iter_mut().enumerate() {
+                *t = (points[b][k] - points[a][k]) / span;
             }
         }
         JointSpline {

@@ -40,8 +40,10 @@ impl Variant {
 }
 
 /// Gains of one joint. The inner loop works in torque per velocity error; the outer loop turns
-/// position error into a velocity reference. The baselines use the same equivalent stiffness
-/// (`vel_kp·pos_kp`) and damping (`vel_kp`), so the comparison isolates the loop structure.
+/// position error into a velocity reference. The baselines keep the outer loop's gains scaled
+/// by the inner proportional gain — stiffness `vel_kp·pos_kp`, damping `vel_kp`, and (for
+/// `no_vel_pid`) integral `vel_kp·pos_ki` — and drop the inner loop's integral, so the
+/// comparison isolates the velocity loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CascadeGains {
     /// Outer loop: velocity reference per position error (1/s).
@@ -162,7 +164,7 @@ impl UpperBodyController {
                     }
                     Variant::NoVelPid => {
                         let kp = g.vel_kp * g.pos_kp;
-                        let ki = g.vel_kp * g.pos_ki * g.pos_kp;
+                        let ki = g.vel_kp * g.pos_ki;
                         kp * e + ki * self.pos_int[i] + g.vel_kp * (self.target_vel[i] - v)
                     }
                     Variant::Pd => g.vel_kp * g.pos_kp * e + g.vel_kp * (self.target_vel[i] - v),
