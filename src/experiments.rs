@@ -448,3 +448,161 @@ pub fn circle(
     })?;
     Ok(rows)
 }
+
+/// Table II settings: command, run length and the steady-state window.
+pub const VELOCITY_CMD: f64 = 1.0;
+pub const VELOCITY_WALK_S: f64 = 10.0;
+pub const VELOCITY_WINDOW_S: f64 = 5.0;
+
+/// One load's result of the velocity experiment.
+#[derive(Debug, Clone, Serialize)]
+pub struct VelocityRow {
+    /// Total payload (kg), split equally between the two pinch points.
+    pub kg: f64,
+    /// Mean |vx − vx_cmd| over the window (m/s, heading frame, sampled at 50 Hz).
+    pub dvx: f64,
+    /// Mean |vy − 0| over the window (m/s).
+    pub dvy: f64,
+    pub mean_vx: f64,
+    pub fell: bool,
+}
+
+/// The pelvis's horizontal velocity in its heading frame.
+fn heading_velocity(world: &World) -> [f64; 2] {
+    let v = world.sim.qvel();
+    let q = world.sim.xquat(world.pelvis);
+    let yaw = (2.0 * (q[0] * q[3] + q[1] * q[2])).atan2(1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]));
+    let (s, c) = yaw.sin_cos();
+    [c * v[0] + s * v[1], -s * v[0] + c * v[1]]
+}
+
+/// `velocity`: walk at vx = 1 m/s for 10 s per load; velocity errors over the last 5 s.
+pub fn velocity(
+    task: &TaskFile,
+    policy: wbhold_task::PolicyName,
+    loads: &[f64],
+    threads: usize,
+    out: &FsPath,
+) -> Result<Vec<VelocityRow>, RunError> {
+    let assets = Assets::locate()?;
+    let report = Report::create(out)?;
+    let results = parallel(
+        loads,
+        threads,
+        |&kg| -> Result<(VelocityRow, Vec<Vec<String>>), RunError> {
+            let opts = wbhold_sim::scene::SceneOptions {
+                pinch_load_kg: Some(kg / 2.0),
+                ..Default::default()
+            };
+            let mut world = World::with_options(&assets, task, opts)?;
+            let mut cmd = vec![0.0; world.sim.nu()];
+            for _ in 0..1000 {
+                world.tick(&mut cmd)?;
+            }
+            world.set_walk_command(policy, VELOCITY_CMD, 0.0, 0.0)?;
+            let steps = (VELOCITY_WALK_S / world.sim.timestep()).round() as usize;
+            let window_start = steps - (VELOCITY_WINDOW_S / world.sim.timestep()).round() as usize;
+            let (mut dvx, mut dvy, mut vxs, mut n) = (0.0, 0.0, 0.0, 0usize);
+            let mut trace = Vec::new();
+            let mut fell = false;
+            for k in 0..steps {
+                world.tick(&mut cmd)?;
+                if world.fallen() {
+                    fell = true;
+                    break;
+                }
+                if k % 20 == 0 {
+                    let v = heading_velocity(&world);
+                    trace.push(vec![
+                        format!("{kg}"),
+                        format!("{:.3}", k as f64 * 1e-3),
+                        format!("{:.4}", v[0]),
+                        format!("{:.4}", v[1]),
+                    ]);
+                    if k >= window_start {
+                        dvx += (v[0] - VELOCITY_CMD).abs();
+                        dvy += v[1].abs();
+                        vxs += v[0];
+                        n += 1;
+                    }
+                }
+            }
+            let n = n.max(1) as f64;
+            Ok((
+                VelocityRow {
+                    kg,
+                    dvx: dvx / n,
+                    dvy: dvy / n,
+                    mean_vx: vxs / n,
+                    fell,
+                },
+                trace,
+            ))
+        },
+    );
+    let mut rows = Vec::new();
+    let mut csv = Vec::new();
+    for (kg, r) in loads.iter().zip(results) {
+        let (row, trace) = r.map_err(|e| RunError::Io(format!("velocity, load {kg} kg: {e}")))?;
+        rows.push(row);
+        csv.extend(trace);
+    }
+    report.write_csv("results.csv", &["load_kg", "time_s", "vx", "vy"], &csv)?;
+    report.write_json(
+        "results.json",
+        &serde_json::json!({
+            "policy": policy.as_str(),
+            "vx_cmd": VELOCITY_CMD,
+            "loads": rows.iter().map(|r| serde_json::json!({"kg": r.kg, "dvx": r.dvx, "dvy": r.dvy, "fell": r.fell, "mean_vx": r.mean_vx})).collect::<Vec<_>>(),
+        }),
+    )?;
+    let paper_homie: [(f64, &str, &str); 5] = [
+        (0.0, "0.0243", "0.0131"),
+        (0.5, "0.0108", "0.0100"),
+        (1.0, "0.0112", "0.0093"),
+        (1.5, "0.0497", "0.0151"),
+        (2.0, "0.1131", "0.0254"),
+    ];
+    let table: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            let p = paper_homie
+                .iter()
+                .find(|p| (p.0 - r.kg).abs() < 1e-9 && policy == wbhold_task::PolicyName::Homie)
+                .map(|p| format!("{} / {}", p.1, p.2))
+                .unwrap_or_else(|| "—".into());
+            vec![
+                format!("{}", r.kg),
+                format!("{:.4}", r.dvx),
+                format!("{:.4}", r.dvy),
+                format!("{:.3}", r.mean_vx),
+                r.fell.to_string(),
+                p,
+            ]
+        })
+        .collect();
+    report.write(
+        "results.md",
+        &format!(
+            "# Velocity tracking under load ({}, Table II)\n\n{}\n\
+             vx command {VELOCITY_CMD} m/s, vy 0, for {VELOCITY_WALK_S} s after 1 s of standing; Δv = mean \
+             absolute error of the pelvis velocity in its heading frame, sampled at 50 Hz over the last \
+             {VELOCITY_WINDOW_S} s. The load is the total, split equally between the two pinch points \
+             (a rigid non-colliding mass on each wrist).\n",
+            policy.as_str(),
+            md_table(&["load (kg)", "Δv_x (m/s)", "Δv_y (m/s)", "mean v_x", "fell", "paper Δv_x / Δv_y"], &table)
+        ),
+    )?;
+    report.plot(&PlotSpec {
+        csv: "results.csv",
+        png: "velocity.png",
+        x: "time_s",
+        y: &["vx"],
+        group: Some("load_kg"),
+        title: "Forward velocity under load (command 1 m/s)",
+        xlabel: "time since walk start (s)",
+        ylabel: "v_x (m/s)",
+        equal: false,
+    })?;
+    Ok(rows)
+}

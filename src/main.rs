@@ -69,6 +69,21 @@ enum Experiment {
     Reach(ArmArgs),
     /// Fig. 6: the left pinch point follows a 0.1 m circle in the world y-z plane.
     Circle(ArmArgs),
+    /// Table II: velocity tracking at vx = 1 m/s under loads at the pinch points.
+    Velocity {
+        #[arg(long)]
+        out: PathBuf,
+        /// Locomotion policy: homie or amo.
+        #[arg(long, default_value = "homie")]
+        policy: String,
+        /// Total loads (kg), split equally between the hands.
+        #[arg(long, value_delimiter = ',', default_value = "0,0.5,1.0,1.5,2.0")]
+        loads: Vec<f64>,
+        #[arg(long, default_value = "tasks/stand.toml")]
+        task: PathBuf,
+        #[arg(long)]
+        threads: Option<usize>,
+    },
 }
 
 #[derive(clap::Args, Debug)]
@@ -111,6 +126,14 @@ fn arm_options(a: &ArmArgs) -> Result<wbhold::experiments::ArmExperiment> {
         o.threads = t.max(1);
     }
     Ok(o)
+}
+
+fn print_report(name: &str, out: &std::path::Path) {
+    println!(
+        "{}",
+        std::fs::read_to_string(out.join("results.md")).unwrap_or_default()
+    );
+    println!("{name}: results in {}", out.display());
 }
 
 fn main() -> std::process::ExitCode {
@@ -188,24 +211,48 @@ fn real_main() -> Result<bool> {
             println!("wrote {}", out.display());
             Ok(report.converged == report.total)
         }
-        Command::Experiment { which } => {
-            let (name, args) = match &which {
-                Experiment::Reach(a) => ("reach", a),
-                Experiment::Circle(a) => ("circle", a),
+        Command::Experiment {
+            which:
+                Experiment::Velocity {
+                    out,
+                    policy,
+                    loads,
+                    task,
+                    threads,
+                },
+        } => {
+            let policy = match policy.as_str() {
+                "homie" => wbhold_task::PolicyName::Homie,
+                "amo" => wbhold_task::PolicyName::Amo,
+                other => bail!("unknown policy `{other}`; allowed: homie, amo"),
             };
-            let opts = arm_options(args)?;
-            let task = wbhold_task::parse_task_file(&args.task)?;
-            match which {
-                Experiment::Reach(_) => {
-                    wbhold::experiments::reach(&task, &opts, &args.out)?;
-                }
-                Experiment::Circle(_) => {
-                    wbhold::experiments::circle(&task, &opts, &args.out)?;
-                }
+            if let Some(bad) = loads.iter().find(|l| !(l.is_finite() && **l >= 0.0)) {
+                bail!("--loads must be numbers >= 0 kg, got {bad}");
             }
-            let md = std::fs::read_to_string(args.out.join("results.md")).unwrap_or_default();
-            println!("{md}");
-            println!("{name}: results in {}", args.out.display());
+            let parsed = wbhold_task::parse_task_file(&task)?;
+            let threads = threads.unwrap_or_else(|| {
+                std::thread::available_parallelism()
+                    .map(|n| n.get())
+                    .unwrap_or(1)
+            });
+            wbhold::experiments::velocity(&parsed, policy, &loads, threads, &out)?;
+            print_report("velocity", &out);
+            Ok(true)
+        }
+        Command::Experiment {
+            which: Experiment::Reach(args),
+        } => {
+            let task = wbhold_task::parse_task_file(&args.task)?;
+            wbhold::experiments::reach(&task, &arm_options(&args)?, &args.out)?;
+            print_report("reach", &args.out);
+            Ok(true)
+        }
+        Command::Experiment {
+            which: Experiment::Circle(args),
+        } => {
+            let task = wbhold_task::parse_task_file(&args.task)?;
+            wbhold::experiments::circle(&task, &arm_options(&args)?, &args.out)?;
+            print_report("circle", &args.out);
             Ok(true)
         }
         Command::Scene { task, out } => {

@@ -7,9 +7,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 use wbhold_control::{ControlError, StandConfig, WholeBody, place_robot};
 use wbhold_log::{Event, GeomShape, GeomVisual, Level, LogError, LogSetup, McapLogger};
+use wbhold_policy::{Manifest, OnnxPolicy, Policy, PolicyDir, PolicyError, PolicyLegs};
 use wbhold_sim::scene::SceneOptions;
 use wbhold_sim::{Assets, GeomKind, Sim, SimError};
-use wbhold_task::{TaskFile, Walk};
+use wbhold_task::{PolicyName, TaskFile, Walk};
 
 /// Pelvis height under which the robot counts as fallen (m).
 pub const FALL_HEIGHT: f64 = 0.5;
@@ -25,6 +26,8 @@ pub enum RunError {
     Control(#[from] ControlError),
     #[error("MCAP log: {0}")]
     Log(#[from] LogError),
+    #[error(transparent)]
+    Policy(#[from] PolicyError),
     #[error("{0}")]
     Io(String),
     #[error("{0}")]
@@ -78,6 +81,10 @@ pub struct World {
     pub pelvis: usize,
     /// Task objects: (name, body id).
     pub objects: Vec<(String, usize)>,
+    /// Locomotion policies loaded so far (each once per run).
+    policies: Vec<(PolicyName, PolicyLegs)>,
+    /// The policy driving the legs; `None`: the standing controller does.
+    walking: Option<PolicyName>,
 }
 
 impl World {
@@ -101,6 +108,7 @@ impl World {
                 task,
                 SceneOptions {
                     weld_pelvis: Some(at),
+                    ..opts
                 },
             )?;
             let base = w.sim.free_joint_qpos("floating_base_joint")?;
@@ -137,31 +145,100 @@ impl World {
             control,
             pelvis,
             objects,
+            policies: Vec::new(),
+            walking: None,
         })
     }
 
-    /// One 1 kHz tick: controller on the current state, then physics. `cmd` has length nu.
-    pub fn tick(&mut self, cmd: &mut [f64]) -> Result<(), SimError> {
+    /// The policy walking now, if any.
+    pub fn walking(&self) -> Option<PolicyName> {
+        self.walking
+    }
+
+    fn policy_legs(&mut self, name: PolicyName) -> Result<&mut PolicyLegs, RunError> {
+        if let Some(i) = self.policies.iter().position(|(n, _)| *n == name) {
+            return Ok(&mut self.policies[i].1);
+        }
+        let manifest = match name {
+            PolicyName::Homie => Manifest::homie(),
+            PolicyName::Amo => Manifest::amo(),
+        }
+        .map_err(PolicyError::from)?;
+        let policy = OnnxPolicy::load(&manifest, &PolicyDir::locate())?;
+        let legs = PolicyLegs::new(&self.sim, policy)?;
+        self.policies.push((name, legs));
+        let last = self.policies.len() - 1;
+        Ok(&mut self.policies[last].1)
+    }
+
+    /// Sets the walking policy's velocity command (heading frame), switching to the policy
+    /// (with a fresh history) if the standing controller had the legs.
+    pub fn set_walk_command(
+        &mut self,
+        name: PolicyName,
+        vx: f64,
+        vy: f64,
+        yaw_rate: f64,
+    ) -> Result<(), RunError> {
+        let switching = self.walking != Some(name);
+        let legs = self.policy_legs(name)?;
+        let mut cmd = legs.policy().manifest().default_command();
+        cmd.vx = vx;
+        cmd.vy = vy;
+        cmd.yaw_rate = yaw_rate;
+        legs.set_command(cmd)?;
+        if switching {
+            legs.reset();
+        }
+        self.walking = Some(name);
+        Ok(())
+    }
+
+    /// One 1 kHz tick: controllers on the current state, then physics. `cmd` has length nu.
+    pub fn tick(&mut self, cmd: &mut [f64]) -> Result<(), RunError> {
         self.sim.step1();
-        self.control.compute(&self.sim, cmd);
+        let walker = match self.walking {
+            Some(name) => self
+                .policies
+                .iter_mut()
+                .find(|(n, _)| *n == name)
+                .map(|(_, l)| l),
+            None => None,
+        };
+        match walker {
+            Some(legs) => {
+                self.control.upper.compute(&self.sim, cmd);
+                // After the upper body: a policy that owns waist joints (AMO) overrides them.
+                legs.compute(&self.sim, cmd)?;
+                self.control.grippers.compute(cmd);
+            }
+            None => self.control.compute(&self.sim, cmd),
+        }
         self.sim.ctrl_mut().copy_from_slice(cmd);
-        self.sim.step2()
+        self.sim.step2()?;
+        Ok(())
     }
 
-    /// Keep the current stance and grasps (standing controller).
-    pub fn hold_still(&mut self) {
-        self.stand();
+    /// Keep still and keep the grasps: a walking policy gets a zero command (it balances in
+    /// place), otherwise the standing controller keeps the legs.
+    pub fn hold_still(&mut self) -> Result<(), RunError> {
+        match self.walking {
+            Some(name) => self.set_walk_command(name, 0.0, 0.0, 0.0),
+            None => Ok(()),
+        }
     }
 
-    /// Standing controller on the legs.
-    pub fn stand(&mut self) {}
+    /// The standing controller takes the legs (bumpless: its balance filter restarts from the
+    /// current state).
+    pub fn stand(&mut self) {
+        if self.walking.take().is_some() {
+            self.control.legs.reset();
+        }
+    }
 
-    /// Start walking with a velocity command.
+    /// Start (or change) walking with a velocity command.
     pub fn walk(&mut self, walk: &Walk) -> Result<(), RunError> {
-        Err(RunError::Unsupported(format!(
-            "walk steps need a locomotion policy; `{}` is not wired in yet",
-            walk.policy.as_str()
-        )))
+        self.set_walk_command(walk.policy, walk.vx, walk.vy, walk.yaw_rate)
     }
 
     /// Pelvis height (m) and tilt from upright (degrees).
@@ -369,8 +446,10 @@ pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError>
             }
             if let Err(e) = world.tick(&mut cmd) {
                 reason = match e {
-                    SimError::Unstable { reason, .. } => StopReason::Unstable(reason),
-                    other => return Err(other.into()),
+                    RunError::Sim(SimError::Unstable { reason, .. }) => {
+                        StopReason::Unstable(reason)
+                    }
+                    other => return Err(other),
                 };
                 seq.abort(&world, &mut logger, &reason.label())?;
                 break;

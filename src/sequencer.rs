@@ -100,7 +100,7 @@ impl Sequencer {
         let step = &self.steps[index];
         let time = world.sim.time();
         match step {
-            Step::Hold { .. } => world.hold_still(),
+            Step::Hold { .. } => world.hold_still()?,
             Step::Stand { .. } => world.stand(),
             Step::Walk(w) => world.walk(w)?,
         }

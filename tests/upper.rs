@@ -19,6 +19,7 @@ fn world(weld: bool) -> World {
     let task = common::load_task("stand.toml");
     let opts = SceneOptions {
         weld_pelvis: weld.then_some([0.0; 3]),
+        ..SceneOptions::default()
     };
     World::with_options(&common::assets(), &task, opts).expect("world")
 }

@@ -108,6 +108,9 @@ pub struct SceneOptions {
     /// Weld the pelvis, upright, to this world position: isolates the upper body from balance
     /// in controller tests.
     pub weld_pelvis: Option<[f64; 3]>,
+    /// A payload rigidly at each pinch point (kg per hand): a small non-colliding sphere on
+    /// each wrist_yaw_link, for the load experiments.
+    pub pinch_load_kg: Option<f64>,
 }
 
 /// Builds the composed scene for a task. The returned spec compiles with [`compile`].
@@ -162,6 +165,28 @@ pub fn compose_with(
     add_objects(&mut spec, task)?;
     add_props(&mut spec, task)?;
     add_touch_sensors(&mut spec)?;
+    if let Some(kg) = opts.pinch_load_kg.filter(|kg| *kg > 0.0) {
+        // A welded child body (the wrist links carry explicit inertials, so a geom's mass would
+        // be ignored): a 3 cm solid sphere of the given mass.
+        let r: f64 = 0.03;
+        let i = 0.4 * kg * r * r;
+        for side in SIDES {
+            let wrist = body_mut(&mut spec, &format!("{side}_wrist_yaw_link"))?;
+            let load = wrist.add_body();
+            load.with_pos([PINCH_OFFSET_X, 0.0, 0.0])
+                .with_inertia([i, i, i]);
+            load.set_mass(kg);
+            load.set_explicitinertial(true);
+            load.set_name(&format!("{side}_pinch_load"))
+                .map_err(|e| SimError::spec("pinch load", e))?;
+            let g = load.add_geom();
+            g.set_type(MjtGeomBase::mjGEOM_SPHERE);
+            g.with_size([r, 0.0, 0.0]).with_rgba([0.9, 0.8, 0.1, 1.0]);
+            g.set_mass(0.0);
+            g.set_contype(0);
+            g.set_conaffinity(0);
+        }
+    }
     if let Some(p) = opts.weld_pelvis {
         let eq = spec.add_equality();
         eq.set_type(mujoco_rs::mujoco_c::mjtEq::mjEQ_WELD);
