@@ -571,11 +571,18 @@ pub fn velocity(
                 .find(|p| (p.0 - r.kg).abs() < 1e-9 && policy == wbhold_task::PolicyName::Homie)
                 .map(|p| format!("{} / {}", p.1, p.2))
                 .unwrap_or_else(|| "—".into());
+            let num = |x: f64, d: usize| {
+                if x.is_finite() {
+                    format!("{x:.d$}")
+                } else {
+                    "—".into()
+                }
+            };
             vec![
                 format!("{}", r.kg),
-                format!("{:.4}", r.dvx),
-                format!("{:.4}", r.dvy),
-                format!("{:.3}", r.mean_vx),
+                num(r.dvx, 4),
+                num(r.dvy, 4),
+                num(r.mean_vx, 3),
                 r.fell.to_string(),
                 p,
             ]

@@ -164,6 +164,75 @@ fn random_reachable_targets_converge() {
     assert!(median(&mut iters) <= 15);
 }
 
+/// 100 single-site targets (50 per pinch site, alternating): the site pose of a random in-limit
+/// configuration, solved for that site alone (6-D task on its arm + waist), from the start pose,
+/// with the tolerances (0.5 mm, 0.5°) and at most 100 iterations.
+#[test]
+fn random_reachable_single_site_targets_all_converge() {
+    let mut s = setup();
+    let opts = ConvergeOptions {
+        dt: DT,
+        max_iterations: 100,
+        position_tolerance: 0.5e-3,
+        orientation_tolerance: 0.5f64.to_radians(),
+        restarts: 30,
+        ..ConvergeOptions::default()
+    };
+    let mut rng = Rng::new(7);
+    let (mut ok, mut iters) = (0, Vec::new());
+    let mut worst: (f64, f64) = (0.0, 0.0);
+    for i in 0..100 {
+        let qt = sample_joints(&s.cfg, &mut rng, 0.05);
+        s.cfg.set_joint_positions(&qt).unwrap();
+        let task = if i % 2 == 0 {
+            &mut s.left
+        } else {
+            &mut s.right
+        };
+        task.set_target_from_configuration(&s.cfg);
+        s.cfg.set_joint_positions(&s.start).unwrap();
+        let mut violation = None;
+        let report = s
+            .solver
+            .converge_with(
+                &mut s.cfg,
+                &mut [task, &mut s.posture, &mut s.damping],
+                &[&s.position, &s.velocity],
+                &opts,
+                |cfg, _| {
+                    if violation.is_none() {
+                        violation = within_limits(cfg).err();
+                    }
+                },
+            )
+            .unwrap_or_else(|e| panic!("target {i}: {e}"));
+        assert_eq!(
+            violation, None,
+            "target {i}: joint limit violated along the way"
+        );
+        if report.converged() {
+            ok += 1;
+            iters.push(report.iterations);
+            worst.0 = worst.0.max(report.position_error);
+            worst.1 = worst.1.max(report.orientation_error);
+        } else {
+            println!(
+                "  target {i}: {} ({:.2} mm)",
+                report.status,
+                report.position_error * 1e3
+            );
+        }
+    }
+    println!(
+        "single-site targets: {ok}/100 converged, median {} iterations, worst {:.3} mm / {:.3}°",
+        median(&mut iters),
+        worst.0 * 1e3,
+        worst.1.to_degrees()
+    );
+    assert_eq!(ok, 100);
+    assert!(worst.0 < 0.5e-3 && worst.1 < 0.5f64.to_radians());
+}
+
 #[test]
 fn unreachable_target_ends_at_the_closest_reachable_pose() {
     let mut s = setup();
