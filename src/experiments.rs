@@ -476,10 +476,12 @@ fn heading_velocity(world: &World) -> [f64; 2] {
     [c * v[0] + s * v[1], -s * v[0] + c * v[1]]
 }
 
-/// `velocity`: walk at vx = 1 m/s for 10 s per load; velocity errors over the last 5 s.
+/// `velocity`: walk at vx = 1 m/s for 10 s per load from the default pose; velocity errors over
+/// the last 5 s.
 pub fn velocity(
     task: &TaskFile,
     policy: wbhold_task::PolicyName,
+    upper: Variant,
     loads: &[f64],
     threads: usize,
     out: &FsPath,
@@ -495,10 +497,10 @@ pub fn velocity(
                 ..Default::default()
             };
             let mut world = World::with_options(&assets, task, opts)?;
+            world.control.upper.variant = upper;
             let mut cmd = vec![0.0; world.sim.nu()];
-            for _ in 0..1000 {
-                world.tick(&mut cmd)?;
-            }
+            // The policy starts at once from the placed default pose, as in the paper (and the
+            // reference check in ../shared/notes): no standing phase first.
             world.set_walk_command(policy, VELOCITY_CMD, 0.0, 0.0)?;
             let steps = (VELOCITY_WALK_S / world.sim.timestep()).round() as usize;
             let window_start = steps - (VELOCITY_WINDOW_S / world.sim.timestep()).round() as usize;
@@ -527,7 +529,8 @@ pub fn velocity(
                     }
                 }
             }
-            let n = n.max(1) as f64;
+            // A robot that fell before the window has no steady state: NaN (null in JSON).
+            let n = if n == 0 { f64::NAN } else { n as f64 };
             Ok((
                 VelocityRow {
                     kg,
@@ -552,6 +555,7 @@ pub fn velocity(
         "results.json",
         &serde_json::json!({
             "policy": policy.as_str(),
+            "upper_body": upper.name(),
             "vx_cmd": VELOCITY_CMD,
             "loads": rows.iter().map(|r| serde_json::json!({"kg": r.kg, "dvx": r.dvx, "dvy": r.dvy, "fell": r.fell, "mean_vx": r.mean_vx})).collect::<Vec<_>>(),
         }),
@@ -591,12 +595,13 @@ pub fn velocity(
     report.write(
         "results.md",
         &format!(
-            "# Velocity tracking under load ({}, Table II)\n\n{}\n\
-             vx command {VELOCITY_CMD} m/s, vy 0, for {VELOCITY_WALK_S} s after 1 s of standing; Δv = mean \
+            "# Velocity tracking under load ({}, upper body `{}`, Table II)\n\n{}\n\
+             vx command {VELOCITY_CMD} m/s, vy 0, for {VELOCITY_WALK_S} s from the default standing pose; Δv = mean \
              absolute error of the pelvis velocity in its heading frame, sampled at 50 Hz over the last \
              {VELOCITY_WINDOW_S} s. The load is the total, split equally between the two pinch points \
              (a rigid non-colliding mass on each wrist).\n",
             policy.as_str(),
+            upper.name(),
             md_table(&["load (kg)", "Δv_x (m/s)", "Δv_y (m/s)", "mean v_x", "fell", "paper Δv_x / Δv_y"], &table)
         ),
     )?;

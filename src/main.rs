@@ -76,6 +76,9 @@ enum Experiment {
         /// Locomotion policy: homie or amo.
         #[arg(long, default_value = "homie")]
         policy: String,
+        /// Upper-body controller variant while walking: full, no_vel_pid, pd.
+        #[arg(long, default_value = "full")]
+        upper: String,
         /// Total loads (kg), split equally between the hands.
         #[arg(long, value_delimiter = ',', default_value = "0,0.5,1.0,1.5,2.0")]
         loads: Vec<f64>,
@@ -216,11 +219,15 @@ fn real_main() -> Result<bool> {
                 Experiment::Velocity {
                     out,
                     policy,
+                    upper,
                     loads,
                     task,
                     threads,
                 },
         } => {
+            let upper = wbhold_control::Variant::parse(&upper).with_context(|| {
+                format!("unknown --upper `{upper}`; allowed: full, no_vel_pid, pd")
+            })?;
             let policy = match policy.as_str() {
                 "homie" => wbhold_task::PolicyName::Homie,
                 "amo" => wbhold_task::PolicyName::Amo,
@@ -235,7 +242,7 @@ fn real_main() -> Result<bool> {
                     .map(|n| n.get())
                     .unwrap_or(1)
             });
-            wbhold::experiments::velocity(&parsed, policy, &loads, threads, &out)?;
+            wbhold::experiments::velocity(&parsed, policy, upper, &loads, threads, &out)?;
             print_report("velocity", &out);
             Ok(true)
         }

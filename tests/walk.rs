@@ -41,9 +41,15 @@ fn homie_walks_five_metres_and_hands_back_to_the_standing_controller() {
 fn velocity_experiment_tracks_one_metre_per_second_unloaded() {
     let task = common::load_task("stand.toml");
     let out = common::scratch("exp_velocity");
-    let rows =
-        wbhold::experiments::velocity(&task, wbhold_task::PolicyName::Homie, &[0.0], 1, &out)
-            .expect("velocity experiment");
+    let rows = wbhold::experiments::velocity(
+        &task,
+        wbhold_task::PolicyName::Homie,
+        wbhold_control::Variant::Full,
+        &[0.0],
+        1,
+        &out,
+    )
+    .expect("velocity experiment");
     let r = &rows[0];
     eprintln!(
         "unloaded: mean vx {:.3}, dvx {:.4}, dvy {:.4}",
