@@ -24,14 +24,27 @@ fn bench_tick(c: &mut Criterion) {
     g.bench_function("tick (controller + mj_step)", |b| {
         b.iter(|| w.tick(black_box(&mut cmd)).expect("stable"))
     });
+    // Physics alone from the same standing state every iteration (without the controller the
+    // robot would fall and the contact set would change): restore qpos/qvel, keep the last ctrl.
     let mut w = world();
+    let (q0, v0) = (w.sim.qpos().to_vec(), w.sim.qvel().to_vec());
     g.bench_function("mj_step alone", |b| {
-        b.iter(|| w.sim.step().expect("stable"))
+        b.iter(|| {
+            w.sim.qpos_mut().copy_from_slice(&q0);
+            w.sim.qvel_mut().copy_from_slice(&v0);
+            w.sim.step().expect("stable")
+        })
     });
     let mut w = world();
     w.sim.step1();
     g.bench_function("controller alone", |b| {
         b.iter(|| w.control.compute(&w.sim, black_box(&mut cmd)))
+    });
+    g.bench_function("upper-body controller (PID + inverse dynamics)", |b| {
+        b.iter(|| w.control.upper.compute(&w.sim, black_box(&mut cmd)))
+    });
+    g.bench_function("standing controller (legs)", |b| {
+        b.iter(|| w.control.legs.compute(&w.sim, black_box(&mut cmd)))
     });
     g.finish();
 }
