@@ -29,42 +29,7 @@ pub enum ControlError {
     Config(String),
 }
 
-/// The G1's 12 leg joints, left then right: hip pitch/roll/yaw, knee, ankle pitch/roll.
-pub const G1_LEG_JOINTS: [&str; 12] = [
-    "left_hip_pitch_joint",
-    "left_hip_roll_joint",
-    "left_hip_yaw_joint",
-    "left_knee_joint",
-    "left_ankle_pitch_joint",
-    "left_ankle_roll_joint",
-    "right_hip_pitch_joint",
-    "right_hip_roll_joint",
-    "right_hip_yaw_joint",
-    "right_knee_joint",
-    "right_ankle_pitch_joint",
-    "right_ankle_roll_joint",
-];
-
-/// The G1's 17 upper-body joints: waist yaw/roll/pitch, then 7 per arm (left, right).
-pub const G1_UPPER_JOINTS: [&str; 17] = [
-    "waist_yaw_joint",
-    "waist_roll_joint",
-    "waist_pitch_joint",
-    "left_shoulder_pitch_joint",
-    "left_shoulder_roll_joint",
-    "left_shoulder_yaw_joint",
-    "left_elbow_joint",
-    "left_wrist_roll_joint",
-    "left_wrist_pitch_joint",
-    "left_wrist_yaw_joint",
-    "right_shoulder_pitch_joint",
-    "right_shoulder_roll_joint",
-    "right_shoulder_yaw_joint",
-    "right_elbow_joint",
-    "right_wrist_roll_joint",
-    "right_wrist_pitch_joint",
-    "right_wrist_yaw_joint",
-];
+pub use wbhold_sim::g1::{G1_LEG_JOINTS, G1_UPPER_JOINTS};
 
 /// One actuated joint, resolved by name.
 #[derive(Debug, Clone, PartialEq)]

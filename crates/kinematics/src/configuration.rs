@@ -22,25 +22,7 @@ use wbhold_sim::{Kinematics, Model};
 
 /// The G1's 17 upper-body joints, the default IK joint set: waist yaw/roll/pitch, then per arm
 /// (left, right) shoulder pitch/roll/yaw, elbow, wrist roll/pitch/yaw.
-pub const G1_UPPER_BODY_JOINTS: [&str; 17] = [
-    "waist_yaw_joint",
-    "waist_roll_joint",
-    "waist_pitch_joint",
-    "left_shoulder_pitch_joint",
-    "left_shoulder_roll_joint",
-    "left_shoulder_yaw_joint",
-    "left_elbow_joint",
-    "left_wrist_roll_joint",
-    "left_wrist_pitch_joint",
-    "left_wrist_yaw_joint",
-    "right_shoulder_pitch_joint",
-    "right_shoulder_roll_joint",
-    "right_shoulder_yaw_joint",
-    "right_elbow_joint",
-    "right_wrist_roll_joint",
-    "right_wrist_pitch_joint",
-    "right_wrist_yaw_joint",
-];
+pub const G1_UPPER_BODY_JOINTS: [&str; 17] = wbhold_sim::g1::G1_UPPER_JOINTS;
 
 /// One IK variable: a hinge or slide joint resolved by name.
 #[derive(Debug, Clone, PartialEq)]

@@ -17,20 +17,7 @@ pub fn wrap_pi(a: f64) -> f64 {
 }
 
 /// Rotates `v` by the unit quaternion `q` (w, x, y, z).
-pub fn quat_rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
-    let [w, x, y, z] = q;
-    // t = 2 (q_vec × v); v' = v + w t + q_vec × t
-    let t = [
-        2.0 * (y * v[2] - z * v[1]),
-        2.0 * (z * v[0] - x * v[2]),
-        2.0 * (x * v[1] - y * v[0]),
-    ];
-    [
-        v[0] + w * t[0] + (y * t[2] - z * t[1]),
-        v[1] + w * t[1] + (z * t[0] - x * t[2]),
-        v[2] + w * t[2] + (x * t[1] - y * t[0]),
-    ]
-}
+pub use wbhold_sim::scene::quat_rotate;
 
 /// `R^T · v` for a row-major `R`.
 pub fn mat_t_vec(r: &[f64; 9], v: [f64; 3]) -> [f64; 3] {

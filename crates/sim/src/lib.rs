@@ -5,6 +5,7 @@
 //! - [`Sim`]: the running simulation, with name lookups done once at start-up.
 pub mod assets;
 mod error;
+pub mod g1;
 mod kinematics;
 mod model;
 pub mod scene;
