@@ -5,12 +5,13 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
+use wbhold_control::Variant;
 use wbhold_control::{ControlError, StandConfig, WholeBody, place_robot};
 use wbhold_log::{Event, GeomShape, GeomVisual, Level, LogError, LogSetup, McapLogger};
 use wbhold_policy::{Manifest, OnnxPolicy, Policy, PolicyDir, PolicyError, PolicyLegs};
 use wbhold_sim::scene::SceneOptions;
 use wbhold_sim::{Assets, GeomKind, Sim, SimError};
-use wbhold_task::{PolicyName, TaskFile, Walk};
+use wbhold_task::{PolicyName, TaskFile, UpperController, Walk};
 
 /// Pelvis height under which the robot counts as fallen (m).
 pub const FALL_HEIGHT: f64 = 0.5;
@@ -134,6 +135,11 @@ impl World {
             .upper
             .group
             .read_positions(&sim, &mut control.upper.target);
+        control.upper.variant = match task.robot.upper_controller {
+            UpperController::Full => Variant::Full,
+            UpperController::NoVelPid => Variant::NoVelPid,
+            UpperController::Pd => Variant::Pd,
+        };
         let pelvis = sim.body_id("pelvis")?;
         let objects = task
             .objects

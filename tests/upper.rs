@@ -162,3 +162,15 @@ fn every_variant_reaches_a_nominal_target() {
         "without feedforward gravity pulls the arm off the target"
     );
 }
+
+#[test]
+fn task_file_selects_the_upper_body_variant() {
+    let src = std::fs::read_to_string(common::task_path("stand.toml"))
+        .unwrap()
+        .replace("[robot]\n", "[robot]\nupper_controller = \"no_vel_pid\"\n");
+    let task = wbhold_task::parse_task_str(&src, std::path::Path::new("stand.toml")).unwrap();
+    let w = World::new(&common::assets(), &task).unwrap();
+    assert_eq!(w.control.upper.variant, Variant::NoVelPid);
+    let w = World::new(&common::assets(), &common::load_task("stand.toml")).unwrap();
+    assert_eq!(w.control.upper.variant, Variant::Full);
+}

@@ -83,6 +83,31 @@ pub struct RobotOptions {
     pub base_pos: [f64; 3],
     /// Heading about +z at start, degrees (0 = facing +x).
     pub base_yaw_deg: f64,
+    /// The upper-body controller variant (the paper's comparison).
+    pub upper_controller: UpperController,
+}
+
+/// `[robot] upper_controller`: the paper's upper-body controller and its baselines (Table I).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum UpperController {
+    /// Cascaded position → velocity PID plus dynamic feedforward.
+    #[default]
+    Full,
+    /// Position PID plus dynamic feedforward.
+    NoVelPid,
+    /// PD without feedforward.
+    Pd,
+}
+
+impl UpperController {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            UpperController::Full => "full",
+            UpperController::NoVelPid => "no_vel_pid",
+            UpperController::Pd => "pd",
+        }
+    }
 }
 
 impl RobotOptions {
@@ -96,6 +121,7 @@ impl Default for RobotOptions {
             end_effector: EndEffector::default(),
             base_pos: Self::DEFAULT_BASE_POS,
             base_yaw_deg: 0.0,
+            upper_controller: UpperController::default(),
         }
     }
 }

@@ -12,12 +12,18 @@ use crate::value::{
 };
 use crate::{
     EndEffector, ObjectSpec, PolicyName, PropKind, PropSpec, RobotBody, RobotOptions, Shape,
-    SimOptions, Step, TaskFile, TaskMeta, Walk, WalkUntil,
+    SimOptions, Step, TaskFile, TaskMeta, UpperController, Walk, WalkUntil,
 };
 
 const ROOT_KEYS: &[&str] = &["task", "robot", "sim", "objects", "props", "steps"];
 const TASK_KEYS: &[&str] = &["name", "description"];
-const ROBOT_KEYS: &[&str] = &["body", "end_effector", "base_pos", "base_yaw_deg"];
+const ROBOT_KEYS: &[&str] = &[
+    "body",
+    "end_effector",
+    "base_pos",
+    "base_yaw_deg",
+    "upper_controller",
+];
 const SIM_KEYS: &[&str] = &["timestep", "seed", "log_rate_hz"];
 const OBJECT_KEYS: &[&str] = &[
     "name", "shape", "size", "mass", "friction", "pos", "yaw_deg", "rgba",
@@ -247,6 +253,20 @@ fn robot(ctx: &Ctx<'_>, field: &str, v: &SValue<'_>) -> R<RobotOptions> {
         base_yaw_deg: t
             .opt("base_yaw_deg", |f, v| number(ctx, f, v, Check::Finite))?
             .unwrap_or(d.base_yaw_deg),
+        upper_controller: t
+            .opt("upper_controller", |f, v| {
+                enum_value(
+                    ctx,
+                    f,
+                    v,
+                    &[
+                        ("full", UpperController::Full),
+                        ("no_vel_pid", UpperController::NoVelPid),
+                        ("pd", UpperController::Pd),
+                    ],
+                )
+            })?
+            .unwrap_or(d.upper_controller),
     })
 }
 

@@ -606,3 +606,17 @@ fn columns_count_characters_not_bytes() {
     // `"é"` spans columns 15..17; the stray `;` is column 18.
     check(&d, "task.description", 3, 18, &[]);
 }
+
+#[test]
+fn unknown_upper_controller_lists_the_variants() {
+    let d = err(
+        "[task]\nname = \"t\"\n[robot]\nupper_controller = \"pid\"\n[[steps]]\nkind = \"hold\"\nduration = 1\n",
+    );
+    check(
+        &d,
+        "robot.upper_controller",
+        4,
+        20,
+        &["\"full\"", "\"no_vel_pid\"", "\"pd\""],
+    );
+}
