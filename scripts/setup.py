@@ -190,10 +190,25 @@ def setup_assets() -> None:
     say(f"assets: {len(rows)} files verified in {root} ({fetched} fetched)")
 
 
+def check_policies() -> None:
+    """Reports where the locomotion policies' weights come from. They are never downloaded or
+    committed (HOMIE's are CC BY-NC); walking needs them, standing does not."""
+    env = os.environ.get("WBHOLD_POLICIES")
+    root = Path(env) if env else DEPS / "policies"
+    homie = root / "homie" / "homie_policy.onnx"
+    if homie.is_file():
+        say(f"policies: HOMIE weights found in {root}")
+    else:
+        say(f"policies: {homie} is absent: walk steps need HOMIE's weights; set WBHOLD_POLICIES "
+            "to a folder holding homie/homie_policy.onnx (see policies/homie.toml for the "
+            "upstream file and its sha256)")
+
+
 def main() -> None:
     wheel_dir = setup_mujoco()
     setup_venv(wheel_dir)
     setup_assets()
+    check_policies()
 
 
 if __name__ == "__main__":
