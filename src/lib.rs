@@ -3,6 +3,8 @@
 pub mod arm;
 pub mod experiments;
 pub mod ik_cmd;
+pub mod manip;
+pub mod primitive;
 pub mod report;
 pub mod run;
 pub mod sequencer;

@@ -1,4 +1,5 @@
 //! Running a task: the simulation thread's loop, the MCAP log, the summary.
+use crate::manip::{ArmDriver, WaistDriver};
 use crate::sequencer::{SeqState, Sequencer};
 use crate::summary::{ObjectPose, Summary};
 use std::path::{Path, PathBuf};
@@ -86,6 +87,17 @@ pub struct World {
     policies: Vec<(PolicyName, PolicyLegs)>,
     /// The policy driving the legs; `None`: the standing controller does.
     walking: Option<PolicyName>,
+    /// Reference generators of the arms (left, right) and the waist.
+    pub arms: [ArmDriver; 2],
+    pub waist: WaistDriver,
+    /// The task's object specifications, in the order of `objects`.
+    pub object_specs: Vec<wbhold_task::ObjectSpec>,
+    /// Shoulder (pitch link) body of each arm.
+    pub shoulders: [usize; 2],
+    /// Pinch-point site of each gripper.
+    pub pinch_sites: [usize; 2],
+    /// Wrist force sensor (sensordata address) and its site, per side.
+    wrist_force: [(usize, usize); 2],
 }
 
 impl World {
@@ -146,14 +158,64 @@ impl World {
             .iter()
             .map(|o| Ok((o.name.clone(), sim.body_id(&o.name)?)))
             .collect::<Result<Vec<_>, SimError>>()?;
+        let arms = [
+            ArmDriver::new(&sim, &control.upper, 0)?,
+            ArmDriver::new(&sim, &control.upper, 1)?,
+        ];
+        let waist = WaistDriver::new(&control.upper)?;
+        let shoulders = [
+            sim.body_id("left_shoulder_pitch_link")?,
+            sim.body_id("right_shoulder_pitch_link")?,
+        ];
+        let pinch_sites = [sim.site_id("left_pinch")?, sim.site_id("right_pinch")?];
+        let wrist_force = [
+            (
+                sim.sensor("left_wrist_force")?.adr,
+                sim.site_id("left_wrist_ft_site")?,
+            ),
+            (
+                sim.sensor("right_wrist_force")?.adr,
+                sim.site_id("right_wrist_ft_site")?,
+            ),
+        ];
         Ok(World {
+            object_specs: task.objects.clone(),
+            shoulders,
+            pinch_sites,
+            wrist_force,
             sim,
             control,
             pelvis,
             objects,
             policies: Vec::new(),
             walking: None,
+            arms,
+            waist,
         })
+    }
+
+    /// Vertical load on a wrist's force sensor (N): what the gripper and its contents weigh on
+    /// the arm.
+    pub fn wrist_load(&self, side: usize) -> f64 {
+        let (adr, site) = self.wrist_force[side.min(1)];
+        let f = &self.sim.sensordata()[adr..adr + 3];
+        let r = self.sim.site_xmat(site);
+        (r[6] * f[0] + r[7] * f[1] + r[8] * f[2]).abs()
+    }
+
+    /// A point given in the pelvis's heading frame (x forward, y left, z up from the pelvis
+    /// origin, yaw only) in world coordinates.
+    pub fn pelvis_to_world(&self, p: [f64; 3]) -> [f64; 3] {
+        let o = self.sim.xpos(self.pelvis);
+        let q = self.sim.xquat(self.pelvis);
+        let yaw =
+            (2.0 * (q[0] * q[3] + q[1] * q[2])).atan2(1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]));
+        let (s, c) = yaw.sin_cos();
+        [
+            o[0] + c * p[0] - s * p[1],
+            o[1] + s * p[0] + c * p[1],
+            o[2] + p[2],
+        ]
     }
 
     /// The policy walking now, if any.
@@ -203,6 +265,10 @@ impl World {
     /// One 1 kHz tick: controllers on the current state, then physics. `cmd` has length nu.
     pub fn tick(&mut self, cmd: &mut [f64]) -> Result<(), RunError> {
         self.sim.step1();
+        for arm in &mut self.arms {
+            arm.apply(&self.sim, &mut self.control.upper);
+        }
+        self.waist.apply(&self.sim, &mut self.control.upper);
         let walker = match self.walking {
             Some(name) => self
                 .policies
@@ -216,7 +282,7 @@ impl World {
                 self.control.upper.compute(&self.sim, cmd);
                 // After the upper body: a policy that owns waist joints (AMO) overrides them.
                 legs.compute(&self.sim, cmd)?;
-                self.control.grippers.compute(cmd);
+                self.control.grippers.compute(&self.sim, cmd);
             }
             None => self.control.compute(&self.sim, cmd),
         }

@@ -1,9 +1,17 @@
 //! The task sequencer: runs `[[steps]]` in order, one at a time, each a small stage machine that
 //! starts, is checked before every tick, and ends done or failed with a reason.
+use crate::primitive::{self, GraspParams, PlaceParams, Primitive, Progress};
 use crate::run::{RunError, World};
 use crate::summary::StepResult;
 use wbhold_log::{Event, Level, McapLogger};
-use wbhold_task::{Step, WalkUntil};
+use wbhold_task::{GripperGrasp, Step, TargetFrame, WalkUntil};
+
+fn grasp_params(g: &GripperGrasp) -> GraspParams {
+    let mut p = GraspParams::new(&g.object, g.arm.index(), g.strategy);
+    p.grip_force = g.grip_force;
+    p.pre_pre_grasp = g.pre_pre_grasp;
+    p
+}
 
 /// Where the sequence stands after an update.
 #[derive(Debug, Clone, PartialEq)]
@@ -15,15 +23,15 @@ pub enum SeqState {
     Failed,
 }
 
-#[derive(Debug, Clone, Copy)]
 struct Active {
     index: usize,
     start_time: f64,
     start_xy: [f64; 2],
+    /// The stage machine of a primitive step.
+    primitive: Option<Primitive>,
 }
 
 /// Runs the steps of a task.
-#[derive(Debug)]
 pub struct Sequencer {
     steps: Vec<Step>,
     next: usize,
@@ -43,7 +51,7 @@ impl Sequencer {
 
     /// Index of the running step.
     pub fn current(&self) -> Option<usize> {
-        self.active.map(|a| a.index)
+        self.active.as_ref().map(|a| a.index)
     }
 
     /// Checks the running step and starts the next one; call before every tick.
@@ -53,14 +61,17 @@ impl Sequencer {
         log: &mut McapLogger,
     ) -> Result<SeqState, RunError> {
         loop {
-            let Some(a) = self.active else {
+            if self.active.is_none() {
                 if self.next >= self.steps.len() {
                     return Ok(SeqState::Finished);
                 }
-                self.start(world, log)?;
+                if let Err(why) = self.start(world, log)? {
+                    self.end(world, log, false, why)?;
+                    return Ok(SeqState::Failed);
+                }
                 continue;
-            };
-            match self.check(world, a) {
+            }
+            match self.check(world) {
                 None => return Ok(SeqState::Running),
                 Some(Ok(())) => {
                     self.end(world, log, true, String::new())?;
@@ -94,22 +105,18 @@ impl Sequencer {
         Ok(())
     }
 
-    fn start(&mut self, world: &mut World, log: &mut McapLogger) -> Result<(), RunError> {
+    /// Starts the next step. The inner `Err` is a step that cannot start (e.g. an unreachable
+    /// keypoint): it is logged as started, then failed.
+    fn start(
+        &mut self,
+        world: &mut World,
+        log: &mut McapLogger,
+    ) -> Result<Result<(), String>, RunError> {
         let index = self.next;
         self.next += 1;
         let step = &self.steps[index];
         let time = world.sim.time();
-        match step {
-            Step::Hold { .. } => world.hold_still()?,
-            Step::Stand { .. } => world.stand(),
-            Step::Walk(w) => world.walk(w)?,
-        }
         let p = world.sim.xpos(world.pelvis);
-        self.active = Some(Active {
-            index,
-            start_time: time,
-            start_xy: [p[0], p[1]],
-        });
         log.event(Event {
             time,
             level: Level::Info,
@@ -117,11 +124,70 @@ impl Sequencer {
             message: format!("step {index} ({}) starts", step.kind_name()),
         })?;
         self.results.push(StepResult::started(index, step, time));
-        Ok(())
+        let primitive = match step {
+            Step::Hold { .. } => {
+                world.hold_still()?;
+                None
+            }
+            Step::Stand { .. } => {
+                world.stand();
+                None
+            }
+            Step::Walk(w) => {
+                world.walk(w)?;
+                None
+            }
+            Step::GripperGrasp(g) => {
+                let params = grasp_params(g);
+                match primitive::gripper_grasp(world, &params) {
+                    Ok(stages) => Some(Primitive::new("gripper_grasp", stages)),
+                    Err(why) => return self.not_started(index, time, p, why),
+                }
+            }
+            Step::GripperPlace(pl) => {
+                let target = match pl.frame {
+                    TargetFrame::World => pl.target,
+                    TargetFrame::Pelvis => world.pelvis_to_world(pl.target),
+                };
+                let params = PlaceParams {
+                    grasp: grasp_params(&pl.grasp),
+                    target,
+                    tolerance: pl.tolerance,
+                };
+                match primitive::gripper_place(world, &params) {
+                    Ok(stages) => Some(Primitive::new("gripper_place", stages)),
+                    Err(why) => return self.not_started(index, time, p, why),
+                }
+            }
+        };
+        self.active = Some(Active {
+            index,
+            start_time: time,
+            start_xy: [p[0], p[1]],
+            primitive,
+        });
+        Ok(Ok(()))
+    }
+
+    fn not_started(
+        &mut self,
+        index: usize,
+        time: f64,
+        p: [f64; 3],
+        why: String,
+    ) -> Result<Result<(), String>, RunError> {
+        self.active = Some(Active {
+            index,
+            start_time: time,
+            start_xy: [p[0], p[1]],
+            primitive: None,
+        });
+        Ok(Err(why))
     }
 
     /// `None` while the step runs; `Some(Ok)` when done; `Some(Err(reason))` when it failed.
-    fn check(&self, world: &World, a: Active) -> Option<Result<(), String>> {
+    fn check(&mut self, world: &mut World) -> Option<Result<(), String>> {
+        let a = self.active.as_mut()?;
         let elapsed = world.sim.time() - a.start_time;
         // Half a tick of slack so float time reaches exact durations.
         let half_tick = world.sim.timestep() * 0.5;
@@ -141,6 +207,14 @@ impl Sequencer {
                         "timeout: walked {walked:.2} of {d:.2} m in {elapsed:.1} s"
                     ))),
                     _ => None,
+                }
+            }
+            Step::GripperGrasp(_) | Step::GripperPlace(_) => {
+                let prim = a.primitive.as_mut()?;
+                match prim.update(world) {
+                    Progress::Running => None,
+                    Progress::Done => Some(Ok(())),
+                    Progress::Failed(why) => Some(Err(why)),
                 }
             }
         }

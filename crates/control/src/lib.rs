@@ -6,7 +6,8 @@
 //! - [`UpperBodyController`]: waist + arms, cascaded position–velocity PID with dynamic
 //!   feedforward (and the paper's two baselines);
 //! - [`traj`]: minimum-jerk and spline references with consistent q, q̇, q̈;
-//! - [`Grippers`]: 2F-85 position commands;
+//! - [`Grippers`]: 2F-85 position and grip-force modes;
+//! - [`Admittance`]: admittance control of a contact force along a normal (paper Eq. 2);
 //! - [`WholeBody`]: all of the above writing one torque command per tick.
 //!
 //! Controllers read the simulation between `Sim::step1` and `Sim::step2` (kinematics, CoM and
@@ -14,9 +15,13 @@
 //! buffer of length `nu`. Nothing here allocates per tick.
 use wbhold_sim::{Sim, SimError};
 
+pub mod admittance;
+mod gripper;
 mod standing;
 pub mod traj;
 mod upper;
+pub use admittance::{Admittance, AdmittanceParams};
+pub use gripper::{GripMode, Grippers, SIDES};
 pub use standing::{StandConfig, StandingController};
 pub use upper::{CASCADE_GAINS, CascadeGains, UpperBodyController, Variant};
 
@@ -98,32 +103,6 @@ pub struct Gains {
     pub kd: f64,
 }
 
-/// The two 2F-85 grippers: ctrl 0 is open, 255 closed (menagerie's scaling).
-#[derive(Debug, Clone)]
-pub struct Grippers {
-    pub actuators: [usize; 2],
-    /// Closure command per side in [0, 1].
-    pub closure: [f64; 2],
-}
-
-impl Grippers {
-    pub fn new(sim: &Sim) -> Result<Grippers, ControlError> {
-        Ok(Grippers {
-            actuators: [
-                sim.actuator_id("left_gripper_fingers_actuator")?,
-                sim.actuator_id("right_gripper_fingers_actuator")?,
-            ],
-            closure: [0.0; 2],
-        })
-    }
-
-    pub fn compute(&self, cmd: &mut [f64]) {
-        for (a, c) in self.actuators.iter().zip(self.closure) {
-            cmd[*a] = 255.0 * c.clamp(0.0, 1.0);
-        }
-    }
-}
-
 /// Standing legs + upper-body controller + grippers.
 #[derive(Debug, Clone)]
 pub struct WholeBody {
@@ -145,7 +124,7 @@ impl WholeBody {
     pub fn compute(&mut self, sim: &Sim, cmd: &mut [f64]) {
         self.legs.compute(sim, cmd);
         self.upper.compute(sim, cmd);
-        self.grippers.compute(cmd);
+        self.grippers.compute(sim, cmd);
     }
 }
 

@@ -101,6 +101,31 @@ impl ConfigurationLimit {
         Ok(self)
     }
 
+    /// Builder: narrows one joint's range to its intersection with `[lower, upper]` (e.g. to
+    /// keep an arm clear of the torso, which the IK has no collision model for).
+    pub fn with_range(
+        mut self,
+        joint: &str,
+        lower: f64,
+        upper: f64,
+    ) -> Result<ConfigurationLimit, IkError> {
+        let Some(k) = self.names.iter().position(|n| n == joint) else {
+            return Err(IkError::NotAnIkJoint(joint.to_string()));
+        };
+        let r = self.range[k];
+        let (lo, hi) = (r[0].max(lower), r[1].min(upper));
+        if lo + self.margin > hi - self.margin || lo.is_nan() || hi.is_nan() {
+            return Err(IkError::EmptyRange {
+                joint: joint.to_string(),
+                margin: self.margin,
+                lower: lo,
+                upper: hi,
+            });
+        }
+        self.range[k] = [lo, hi];
+        Ok(self)
+    }
+
     pub fn gain(&self) -> f64 {
         self.gain
     }

@@ -55,7 +55,7 @@ fn count(policy: wbhold_policy::OnnxPolicy, name: &str) {
         } else {
             pd += used;
         }
-        rig.grippers.compute(&mut rig.cmd);
+        rig.grippers.compute(&rig.sim, &mut rig.cmd);
         rig.sim.ctrl_mut().copy_from_slice(&rig.cmd);
         rig.sim.step2().expect("stable");
     }

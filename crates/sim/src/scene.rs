@@ -159,6 +159,23 @@ pub fn compose_with(
         site.set_group(4);
         site.set_name(&format!("{side}_pinch"))
             .map_err(|e| SimError::spec("naming the pinch site", e))?;
+        // A wrist force/torque sensor between the wrist and the gripper (the load a placed
+        // object takes off the hand): 3-axis force in the mount frame.
+        let mount_name = format!("{side}_gripper_base_mount");
+        let mount = body_mut(&mut spec, &mount_name)?;
+        let ft = mount.add_site();
+        ft.with_size([0.005, 0.0, 0.0]);
+        ft.set_group(4);
+        let ft_site = format!("{side}_wrist_ft_site");
+        ft.set_name(&ft_site)
+            .map_err(|e| SimError::spec("naming the wrist F/T site", e))?;
+        let sensor = spec.add_sensor();
+        sensor.set_type(mujoco_rs::mujoco_c::mjtSensor::mjSENS_FORCE);
+        sensor.set_objtype(MjtObjBase::mjOBJ_SITE);
+        sensor.set_objname(&ft_site);
+        sensor
+            .set_name(&format!("{side}_wrist_force"))
+            .map_err(|e| SimError::spec("naming the wrist force sensor", e))?;
     }
     motorize_g1(&mut spec)?;
     add_floor_and_lights(&mut spec)?;

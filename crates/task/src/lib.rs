@@ -269,6 +269,92 @@ pub enum Step {
     Stand { duration: f64 },
     /// Walk with a velocity command (heading frame) for a time or a distance.
     Walk(Walk),
+    /// Grasp an object with a gripper (pre-grasp, grasp pose, close, lift).
+    GripperGrasp(GripperGrasp),
+    /// Grasp (unless already held), move to a placement, release, retract.
+    GripperPlace(GripperPlace),
+}
+
+/// Which arm (and gripper).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Arm {
+    Left,
+    Right,
+}
+
+impl Arm {
+    /// 0 for left, 1 for right (the order of every per-side array).
+    pub fn index(self) -> usize {
+        match self {
+            Arm::Left => 0,
+            Arm::Right => 1,
+        }
+    }
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Arm::Left => "left",
+            Arm::Right => "right",
+        }
+    }
+}
+
+/// The frame a step's target is given in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetFrame {
+    /// World coordinates (global keypoints).
+    #[default]
+    World,
+    /// The pelvis frame when the step starts (local keypoints: x forward, y left, z up).
+    Pelvis,
+}
+
+/// A `gripper_grasp` step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GripperGrasp {
+    pub object: String,
+    pub arm: Arm,
+    pub strategy: Strategy,
+    /// Grip force per pad in force mode (N); default: 3× what friction needs for the mass.
+    pub grip_force: Option<f64>,
+    /// Insert a waypoint further back and higher before the pre-grasp.
+    pub pre_pre_grasp: bool,
+}
+
+/// A `gripper_place` step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GripperPlace {
+    pub grasp: GripperGrasp,
+    /// Where the object's centre goes (metres, in `frame`).
+    pub target: [f64; 3],
+    pub frame: TargetFrame,
+    /// Horizontal tolerance of the placement (m).
+    pub tolerance: f64,
+}
+
+impl GripperPlace {
+    pub const DEFAULT_TOLERANCE: f64 = 0.03;
+}
+
+/// Control strategy of a grasp, place or hold (the paper's comparison, Tables III–IV).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Strategy {
+    /// Grip-force regulation, contact-aware placing, admittance-controlled holds.
+    #[default]
+    Force,
+    /// Fixed closures and poses.
+    Position,
+}
+
+impl Strategy {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Strategy::Force => "force",
+            Strategy::Position => "position",
+        }
+    }
 }
 
 /// Which locomotion policy walks.
@@ -321,6 +407,8 @@ impl Step {
             Step::Hold { .. } => "hold",
             Step::Stand { .. } => "stand",
             Step::Walk(_) => "walk",
+            Step::GripperGrasp(_) => "gripper_grasp",
+            Step::GripperPlace(_) => "gripper_place",
         }
     }
 
@@ -331,6 +419,9 @@ impl Step {
                 WalkUntil::Duration(d) => d,
                 WalkUntil::Distance(d) => d / w.vx.hypot(w.vy).max(1e-6),
             },
+            // Typical times of the keypoint sequences (the run decides).
+            Step::GripperGrasp(_) => 6.0,
+            Step::GripperPlace(_) => 14.0,
             other => other.duration().unwrap_or(0.0),
         }
     }
@@ -343,6 +434,7 @@ impl Step {
                 WalkUntil::Duration(d) => Some(d),
                 WalkUntil::Distance(_) => None,
             },
+            Step::GripperGrasp(_) | Step::GripperPlace(_) => None,
         }
     }
 }

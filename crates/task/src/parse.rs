@@ -1,5 +1,6 @@
 //! Task file v0: walk the spanned TOML tree and build a [`TaskFile`].
 
+use crate::{Arm, GripperGrasp, GripperPlace, Strategy, TargetFrame};
 use std::ops::Range;
 use std::path::Path;
 
@@ -202,7 +203,11 @@ fn document(ctx: &Ctx<'_>, root: &Table<'_, '_>) -> R<TaskFile> {
                     Some(steps_allowed),
                 ));
             }
-            tables.iter().map(|t| step(ctx, t)).collect::<R<Vec<_>>>()?
+            let object_names: Vec<String> = objects.iter().map(|o| o.name.clone()).collect();
+            tables
+                .iter()
+                .map(|t| step(ctx, t, &object_names))
+                .collect::<R<Vec<_>>>()?
         }
         None => {
             return Err(ctx.diag(
@@ -626,7 +631,7 @@ fn check_unique_names(ctx: &Ctx<'_>, mut names: Vec<NameUse>) -> R<()> {
 struct StepKindDef {
     name: &'static str,
     keys: &'static [&'static str],
-    parse: fn(&Ctx<'_>, &Table<'_, '_>) -> R<Step>,
+    parse: fn(&Ctx<'_>, &Table<'_, '_>, &[String]) -> R<Step>,
 }
 
 const STEP_KINDS: &[StepKindDef] = &[
@@ -647,9 +652,137 @@ const STEP_KINDS: &[StepKindDef] = &[
         ],
         parse: step_walk,
     },
+    StepKindDef {
+        name: "gripper_grasp",
+        keys: &[
+            "kind",
+            "object",
+            "arm",
+            "strategy",
+            "grip_force",
+            "pre_pre_grasp",
+        ],
+        parse: step_gripper_grasp,
+    },
+    StepKindDef {
+        name: "gripper_place",
+        keys: &[
+            "kind",
+            "object",
+            "arm",
+            "strategy",
+            "grip_force",
+            "pre_pre_grasp",
+            "target",
+            "frame",
+            "tolerance",
+        ],
+        parse: step_gripper_place,
+    },
 ];
 
-fn step_stand(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Step> {
+/// `object = "name"`: must name one of the task's `[[objects]]`.
+fn object_ref(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<String> {
+    let names: Vec<&str> = objects.iter().map(String::as_str).collect();
+    let allowed = if names.is_empty() {
+        "the name of an [[objects]] entry (this task has none)".to_owned()
+    } else {
+        one_of(&names)
+    };
+    t.req(ctx, "object", &allowed, |f, v| {
+        let s = crate::value::string(ctx, f, v, &allowed)?;
+        if names.contains(&s) {
+            Ok(s.to_owned())
+        } else {
+            Err(ctx.diag(
+                v.span(),
+                f,
+                format!("no object named {}", crate::value::quote(s)),
+                Some(allowed.clone()),
+            ))
+        }
+    })
+}
+
+fn arm(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Arm> {
+    let arms = [("left", Arm::Left), ("right", Arm::Right)];
+    t.req(ctx, "arm", &one_of(&["left", "right"]), |f, v| {
+        enum_value(ctx, f, v, &arms)
+    })
+}
+
+fn strategy(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Strategy> {
+    let options = [("force", Strategy::Force), ("position", Strategy::Position)];
+    Ok(t.opt("strategy", |f, v| enum_value(ctx, f, v, &options))?
+        .unwrap_or_default())
+}
+
+fn boolean(ctx: &Ctx<'_>, t: &Table<'_, '_>, key: &str) -> R<Option<bool>> {
+    t.opt(key, |f, v| match v.get_ref() {
+        toml::de::DeValue::Boolean(b) => Ok(*b),
+        _ => Err(crate::value::wrong_type(
+            ctx,
+            f,
+            v,
+            "true or false".to_owned(),
+        )),
+    })
+}
+
+fn grasp_fields(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<GripperGrasp> {
+    let object = object_ref(ctx, t, objects)?;
+    let arm = arm(ctx, t)?;
+    let strategy = strategy(ctx, t)?;
+    let grip_force = t.opt("grip_force", |f, v| {
+        crate::value::number_with(
+            ctx,
+            f,
+            v,
+            Check::Positive,
+            Some("a number > 0 (newtons per pad)"),
+        )
+    })?;
+    let pre_pre_grasp = boolean(ctx, t, "pre_pre_grasp")?.unwrap_or(false);
+    Ok(GripperGrasp {
+        object,
+        arm,
+        strategy,
+        grip_force,
+        pre_pre_grasp,
+    })
+}
+
+fn step_gripper_grasp(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
+    Ok(Step::GripperGrasp(grasp_fields(ctx, t, objects)?))
+}
+
+fn step_gripper_place(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
+    let grasp = grasp_fields(ctx, t, objects)?;
+    let allowed = "an array of 3 numbers [x, y, z] (metres): where the object's centre goes";
+    let target = t.req(ctx, "target", allowed, |f, v| {
+        numbers::<3>(ctx, f, v, Check::Finite, allowed)
+    })?;
+    let frames = [
+        ("world", TargetFrame::World),
+        ("pelvis", TargetFrame::Pelvis),
+    ];
+    let frame = t
+        .opt("frame", |f, v| enum_value(ctx, f, v, &frames))?
+        .unwrap_or_default();
+    let tolerance = t
+        .opt("tolerance", |f, v| {
+            crate::value::number_with(ctx, f, v, Check::Positive, Some("a number > 0 (metres)"))
+        })?
+        .unwrap_or(GripperPlace::DEFAULT_TOLERANCE);
+    Ok(Step::GripperPlace(GripperPlace {
+        grasp,
+        target,
+        frame,
+        tolerance,
+    }))
+}
+
+fn step_stand(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
     Ok(Step::Stand {
         duration: duration(ctx, t)?,
     })
@@ -658,7 +791,7 @@ fn step_stand(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Step> {
 const VEL_ALLOWED: &str = "a finite number (m/s)";
 const YAW_RATE_ALLOWED: &str = "a finite number (rad/s)";
 
-fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Step> {
+fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
     let vel = |key: &str, allowed: &str| -> R<f64> {
         Ok(t.opt(key, |f, v| {
             crate::value::number_with(ctx, f, v, Check::Finite, Some(allowed))
@@ -747,13 +880,13 @@ fn duration(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<f64> {
     })
 }
 
-fn step_hold(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Step> {
+fn step_hold(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
     Ok(Step::Hold {
         duration: duration(ctx, t)?,
     })
 }
 
-fn step(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Step> {
+fn step(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
     let mut all_keys: Vec<&str> = Vec::new();
     for k in STEP_KINDS.iter().flat_map(|d| d.keys.iter()) {
         if !all_keys.contains(k) {
@@ -766,7 +899,7 @@ fn step(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Step> {
         enum_value(ctx, f, v, &kinds)
     })?;
     t.deny_unknown(ctx, def.keys, Some(&format!("for kind \"{}\"", def.name)))?;
-    (def.parse)(ctx, t)
+    (def.parse)(ctx, t, objects)
 }
 
 #[cfg(test)]

@@ -133,7 +133,7 @@ impl Rig {
         self.legs
             .compute(&self.sim, &mut self.cmd)
             .expect("policy step");
-        self.grippers.compute(&mut self.cmd);
+        self.grippers.compute(&self.sim, &mut self.cmd);
         self.sim.ctrl_mut().copy_from_slice(&self.cmd);
         self.sim.step2().expect("stable simulation");
     }

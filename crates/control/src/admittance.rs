@@ -1,0 +1,131 @@
+//! Admittance control along one contact normal (paper Eq. 2): M·ẍ + B·ẋ + K·x = F_ext.
+//!
+//! x is an offset of a body point's IK target along the contact normal, positive *away* from
+//! the contact. F_ext is the measured contact force minus the commanded one, so a contact that
+//! presses harder than commanded pushes the point back and a light one draws it in; with a
+//! small K the force settles near the command (exactly at it for K = 0).
+//! Integrated semi-implicitly (velocity first) at the control rate; the offset is clamped to a
+//! range so a lost contact cannot drive the point away without bound.
+
+/// Parameters of the admittance (per contact normal).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdmittanceParams {
+    /// Virtual mass (kg).
+    pub m: f64,
+    /// Virtual damping (N·s/m).
+    pub b: f64,
+    /// Virtual stiffness (N/m).
+    pub k: f64,
+    /// Commanded contact force (N).
+    pub force: f64,
+    /// Offset range [min, max] (m); min < 0 is how far the point may push in.
+    pub range: [f64; 2],
+}
+
+impl Default for AdmittanceParams {
+    fn default() -> Self {
+        AdmittanceParams {
+            m: 1.0,
+            b: 120.0,
+            k: 20.0,
+            force: 5.0,
+            range: [-0.06, 0.03],
+        }
+    }
+}
+
+/// The admittance state: offset x, velocity ẋ, acceleration ẍ along the normal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Admittance {
+    pub params: AdmittanceParams,
+    pub x: f64,
+    pub v: f64,
+    pub a: f64,
+}
+
+impl Admittance {
+    pub fn new(params: AdmittanceParams) -> Admittance {
+        Admittance {
+            params,
+            x: 0.0,
+            v: 0.0,
+            a: 0.0,
+        }
+    }
+
+    /// One step of `dt` seconds with the measured contact force `measured` (N, ≥ 0).
+    pub fn update(&mut self, measured: f64, dt: f64) -> f64 {
+        let p = &self.params;
+        let f_ext = measured - p.force;
+        self.a = (f_ext - p.b * self.v - p.k * self.x) / p.m;
+        self.v += self.a * dt;
+        let x = self.x + self.v * dt;
+        let clamped = x.clamp(p.range[0], p.range[1]);
+        if clamped != x {
+            self.v = 0.0;
+            self.a = 0.0;
+        }
+        self.x = clamped;
+        self.x
+    }
+
+    pub fn reset(&mut self) {
+        self.x = 0.0;
+        self.v = 0.0;
+        self.a = 0.0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A point pressing on a spring wall at x_wall (force = k_c · penetration).
+    fn settle(k_contact: f64, params: AdmittanceParams, wall: f64, seconds: f64) -> (f64, f64) {
+        let mut a = Admittance::new(params);
+        let dt = 0.001;
+        let mut f = 0.0;
+        for _ in 0..(seconds / dt) as usize {
+            // The point sits at -x (x > 0 is away from the contact).
+            let penetration = (-a.x - wall).max(0.0);
+            f = k_contact * penetration;
+            a.update(f, dt);
+        }
+        (f, a.x)
+    }
+
+    #[test]
+    fn settles_near_the_commanded_force_on_a_stiff_contact() {
+        let p = AdmittanceParams::default();
+        let (f, _) = settle(3000.0, p, 0.01, 5.0);
+        // Steady state: f - F = K x with x ≈ -(wall + f/k_c): |error| ≤ K·(wall + f/k_c).
+        assert!((f - 5.0).abs() < 0.5, "force {f}");
+    }
+
+    #[test]
+    fn zero_stiffness_is_exact() {
+        let p = AdmittanceParams {
+            k: 0.0,
+            ..AdmittanceParams::default()
+        };
+        let (f, _) = settle(3000.0, p, 0.02, 8.0);
+        assert!((f - 5.0).abs() < 1e-3, "force {f}");
+    }
+
+    #[test]
+    fn no_contact_pushes_in_until_the_range_and_stops() {
+        let p = AdmittanceParams::default();
+        let (f, x) = settle(3000.0, p, 1.0, 10.0);
+        assert_eq!(f, 0.0);
+        assert_eq!(x, p.range[0]);
+    }
+
+    #[test]
+    fn a_hard_push_backs_off() {
+        let mut a = Admittance::new(AdmittanceParams::default());
+        for _ in 0..500 {
+            a.update(50.0, 0.001);
+        }
+        assert!(a.x > 0.0 && a.v >= 0.0);
+    }
+}

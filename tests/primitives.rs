@@ -1,0 +1,107 @@
+//! Primitive actions on nominal scenes (physics; run in release).
+mod common;
+use wbhold::World;
+use wbhold::primitive::{GraspParams, PlaceParams, Primitive, Progress, Strategy, gripper_place};
+
+const SCENE: &str = r#"
+[task]
+name = "grasp"
+[[props]]
+name = "table"
+kind = "table"
+size = [0.3, 0.5, 0.02]
+pos = [0.55, 0.0, 0.66]
+[[objects]]
+name = "bottle"
+shape = "bottle"
+size = [0.03, 0.08]
+mass = 0.5
+pos = [0.42, 0.2, 0.74]
+[[steps]]
+kind = "hold"
+duration = 1.0
+"#;
+
+fn run(world: &mut World, prim: &mut Primitive, max_s: f64) -> Progress {
+    let mut cmd = vec![0.0; world.sim.nu()];
+    let end = world.sim.time() + max_s;
+    loop {
+        let p = prim.update(world);
+        if p != Progress::Running {
+            return p;
+        }
+        if world.sim.time() > end {
+            return Progress::Failed("test timeout".into());
+        }
+        world.tick(&mut cmd).expect("tick");
+    }
+}
+
+#[test]
+fn gripper_place_moves_a_bottle_in_front_of_the_torso() {
+    let task = wbhold_task::parse_task_str(SCENE, std::path::Path::new("grasp.toml")).unwrap();
+    for strategy in [Strategy::Force, Strategy::Position] {
+        let mut world = World::new(&common::assets(), &task).unwrap();
+        let mut cmd = vec![0.0; world.sim.nu()];
+        for _ in 0..500 {
+            world.tick(&mut cmd).unwrap();
+        }
+        let p = PlaceParams {
+            grasp: GraspParams::new("bottle", 0, strategy),
+            target: [0.36, 0.10, 0.74],
+            tolerance: 0.03,
+        };
+        let stages = gripper_place(&mut world, &p).unwrap();
+        let mut prim = Primitive::new("place", stages);
+        let r = run(&mut world, &mut prim, 20.0);
+        eprintln!("{strategy:?}: {r:?}");
+        assert_eq!(r, Progress::Done, "{strategy:?}");
+    }
+}
+
+#[test]
+fn place_task_runs_from_the_task_file_and_leaves_the_bottle_upright_on_target() {
+    let dir = common::scratch("place_task");
+    let summary = dir.join("summary.json");
+    let out = common::wbhold(&[
+        "run",
+        "tasks/place.toml",
+        "--quiet",
+        "--out",
+        dir.join("place.mcap").to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
+    let bottle = &s["objects"][0];
+    let pos: Vec<f64> = bottle["pos"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    // On the table (centre 8 cm above the 0.66 m top) within 3 cm of the target.
+    assert!((pos[0] - 0.36).hypot(pos[1] - 0.10) < 0.03, "{pos:?}");
+    assert!((pos[2] - 0.74).abs() < 0.01, "{pos:?}");
+}
+
+#[test]
+fn an_unreachable_bottle_fails_the_grasp_with_the_reason() {
+    let src = SCENE.replace("pos = [0.42, 0.2, 0.74]", "pos = [0.80, 0.2, 0.74]");
+    let task = wbhold_task::parse_task_str(&src, std::path::Path::new("far.toml")).unwrap();
+    let mut world = World::new(&common::assets(), &task).unwrap();
+    let err = match wbhold::primitive::gripper_grasp(
+        &mut world,
+        &GraspParams::new("bottle", 0, Strategy::Force),
+    ) {
+        Ok(_) => panic!("a bottle 0.8 m ahead was planned as reachable"),
+        Err(e) => e,
+    };
+    assert!(err.contains("unreachable"), "{err}");
+}
