@@ -29,6 +29,9 @@ pub fn arm_joints(side: usize) -> [&'static str; 7] {
     std::array::from_fn(|i| all[start + i])
 }
 
+/// Wrist pitch/yaw bound of a straight-wrist keypoint (rad).
+pub const STRAIGHT_WRIST: f64 = 0.6;
+
 /// Smallest outward shoulder roll the arm IK may use (rad; left positive, right negative):
 /// with less the upper arm presses into the torso.
 pub const SHOULDER_ROLL_CLEARANCE: f64 = -0.02;
@@ -87,13 +90,25 @@ impl ArmFrame {
             ArmFrame::Forearm => format!("touch_{}_forearm_site", s),
         }
     }
-    /// The touch sensor that measures this frame's contact force.
-    pub fn sensor(self, side: usize) -> Option<String> {
+    /// The touch sensors whose sum is this frame's contact force (the links a contact on it
+    /// can land on).
+    pub fn sensors(self, side: usize) -> Vec<String> {
         let s = wbhold_control::SIDES[side.min(1)];
         match self {
-            ArmFrame::Pinch => None,
-            ArmFrame::Wrist => Some(format!("touch_{s}_wrist")),
-            ArmFrame::Forearm => Some(format!("touch_{s}_forearm")),
+            ArmFrame::Pinch => vec![
+                format!("touch_{s}_gripper_left_pad"),
+                format!("touch_{s}_gripper_right_pad"),
+            ],
+            ArmFrame::Wrist => vec![
+                format!("touch_{s}_wrist_roll"),
+                format!("touch_{s}_wrist_pitch"),
+                format!("touch_{s}_wrist"),
+                format!("touch_{s}_gripper_mount"),
+            ],
+            ArmFrame::Forearm => vec![
+                format!("touch_{s}_forearm"),
+                format!("touch_{s}_wrist_roll"),
+            ],
         }
     }
 }
@@ -114,6 +129,9 @@ pub struct Keypoint {
     /// Weight of the orientation relative to position (0: position only).
     pub orientation_cost: f64,
     pub duration: f64,
+    /// Keep the wrist pitch and yaw near zero (the hand in line with the forearm), so an
+    /// orientation target orients the forearm itself (body holds).
+    pub straight_wrist: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -128,8 +146,31 @@ enum Motion {
         q0: [f64; 7],
         dqdx: [f64; 7],
         adm: Admittance,
-        sensor: usize,
+        sensors: SensorSum,
     },
+}
+
+/// A sum of scalar sensors (e.g. the touch zones of one arm frame), resolved once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorSum {
+    adr: [usize; 4],
+    n: usize,
+}
+
+impl SensorSum {
+    pub fn new(sim: &Sim, names: &[String]) -> Result<SensorSum, wbhold_sim::SimError> {
+        let mut adr = [0; 4];
+        let n = names.len().min(4);
+        for (a, name) in adr.iter_mut().zip(names) {
+            *a = sim.sensor(name)?.adr;
+        }
+        Ok(SensorSum { adr, n })
+    }
+
+    pub fn read(&self, sim: &Sim) -> f64 {
+        let s = sim.sensordata();
+        self.adr[..self.n].iter().map(|&a| s[a]).sum()
+    }
 }
 
 /// The references of one arm.
@@ -143,6 +184,9 @@ pub struct ArmDriver {
     posture: PostureTask,
     damping: DampingTask,
     limit: ConfigurationLimit,
+    /// [`ArmDriver::limit`] with the wrist pitch and yaw kept within ±[`STRAIGHT_WRIST`].
+    limit_straight: ConfigurationLimit,
+    straight: bool,
     motion: Motion,
     q: [f64; 7],
     qd: [f64; 7],
@@ -191,8 +235,15 @@ impl ArmDriver {
         let limit = ConfigurationLimit::new(&cfg)
             .with_range(roll, lo, hi)
             .map_err(err)?;
+        let limit_straight = limit
+            .clone()
+            .with_range(names[5], -STRAIGHT_WRIST, STRAIGHT_WRIST)
+            .and_then(|l| l.with_range(names[6], -STRAIGHT_WRIST, STRAIGHT_WRIST))
+            .map_err(err)?;
         let ik = IkSolver::new(&cfg);
         Ok(ArmDriver {
+            limit_straight,
+            straight: false,
             side,
             map,
             cfg,
@@ -282,7 +333,11 @@ impl ArmDriver {
             .converge(
                 &mut self.cfg,
                 &mut [&mut reach, &mut self.posture, &mut self.damping],
-                &[&self.limit],
+                &[if self.straight {
+                    &self.limit_straight
+                } else {
+                    &self.limit
+                }],
                 &opts,
             )
             .map_err(ik_err)?;
@@ -307,6 +362,7 @@ impl ArmDriver {
         let start = self.reference_pose(sim, upper, kp.frame)?;
         let q0 = self.reference(upper);
         self.posture.set_target(&q0).map_err(ik_err)?;
+        self.straight = kp.straight_wrist;
         let d = (0..3)
             .map(|k| (kp.pose.pos[k] - start.pos[k]).powi(2))
             .sum::<f64>()
@@ -349,6 +405,7 @@ impl ArmDriver {
         self.reference_pose(sim, upper, kp.frame)?;
         let q0 = self.reference(upper);
         self.posture.set_target(&q0).map_err(ik_err)?;
+        self.straight = kp.straight_wrist;
         let (p, o) = self.solve(kp.frame, kp.pose, kp.orientation_cost, 200)?;
         if p > tolerance || o > 0.087 {
             return Err(PlanError::Unreachable {
@@ -385,19 +442,14 @@ impl ArmDriver {
         normal: [f64; 3],
         params: AdmittanceParams,
     ) -> Result<(), PlanError> {
-        let sensor_name = f
-            .sensor(self.side)
-            .ok_or_else(|| PlanError::Ik(format!("{f:?} has no touch sensor to press with")))?;
-        let sensor = sim
-            .sensor(&sensor_name)
-            .map_err(|e| PlanError::Ik(e.to_string()))?
-            .adr;
+        let sensors =
+            SensorSum::new(sim, &f.sensors(self.side)).map_err(|e| PlanError::Ik(e.to_string()))?;
         let dqdx = self.linearize(sim, upper, f, normal)?;
         self.motion = Motion::Press {
             q0: self.reference(upper),
             dqdx,
             adm: Admittance::new(params),
-            sensor,
+            sensors,
         };
         Ok(())
     }
@@ -489,9 +541,9 @@ impl ArmDriver {
                 q0,
                 dqdx,
                 adm,
-                sensor,
+                sensors,
             } => {
-                let f = sim.sensordata()[*sensor];
+                let f = sensors.read(sim);
                 self.press_force = f;
                 adm.update(f, sim.timestep());
                 for i in 0..7 {

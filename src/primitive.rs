@@ -425,6 +425,7 @@ pub fn gripper_grasp(world: &mut World, p: &GraspParams) -> Result<Vec<Stage>, S
         let ok = [p.approach, 0.0].iter().try_for_each(|&back| {
             let kp = Keypoint {
                 frame: ArmFrame::Pinch,
+                straight_wrist: false,
                 pose: pose_at(rot, back, 0.0),
                 orientation_cost: 0.3,
                 duration: 1.0,
@@ -452,6 +453,7 @@ pub fn gripper_grasp(world: &mut World, p: &GraspParams) -> Result<Vec<Stage>, S
         Box::new(move |_| {
             Ok(Keypoint {
                 frame: ArmFrame::Pinch,
+                straight_wrist: false,
                 pose,
                 orientation_cost: 0.3,
                 duration,
@@ -518,6 +520,7 @@ pub fn gripper_grasp(world: &mut World, p: &GraspParams) -> Result<Vec<Stage>, S
             let _ = w;
             Ok(Keypoint {
                 frame: ArmFrame::Pinch,
+                straight_wrist: false,
                 pose,
                 orientation_cost: 0.3,
                 duration: 1.0,
@@ -609,6 +612,7 @@ pub fn gripper_place(world: &mut World, p: &PlaceParams) -> Result<Vec<Stage>, S
 
             Ok(Keypoint {
                 frame: ArmFrame::Pinch,
+                straight_wrist: false,
                 pose: Pose {
                     pos: [target[0] + o[0], target[1] + o[1], target[2] + o[2] + 0.05],
                     rot,
@@ -628,6 +632,7 @@ pub fn gripper_place(world: &mut World, p: &PlaceParams) -> Result<Vec<Stage>, S
 
         Ok(Keypoint {
             frame: ArmFrame::Pinch,
+            straight_wrist: false,
             pose: Pose {
                 pos: [target[0] + o[0], target[1] + o[1], target[2] + o[2] + extra],
                 rot,
@@ -693,6 +698,7 @@ pub fn gripper_place(world: &mut World, p: &PlaceParams) -> Result<Vec<Stage>, S
             let yaw = rot[3].atan2(rot[0]);
             Ok(Keypoint {
                 frame: ArmFrame::Pinch,
+                straight_wrist: false,
                 pose: Pose {
                     pos: [
                         pinch[0] - 0.04 * yaw.cos(),
@@ -761,4 +767,249 @@ pub fn pinch_rot(yaw: f64, pitch: f64) -> [f64; 9] {
     let (s, c) = pitch.sin_cos();
     let ry = [c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c];
     mat_mul(&rot_z(yaw), &ry)
+}
+
+/// Parameters of a body hold (wrist–torso or under-arm).
+#[derive(Debug, Clone)]
+pub struct HoldParams {
+    pub object: String,
+    /// The holding arm.
+    pub side: usize,
+    pub strategy: Strategy,
+    /// Admittance parameters (force target, M, B, K) of the force strategy.
+    pub admittance: AdmittanceParams,
+    /// Position strategy: how far past first contact the point is driven (m).
+    pub squeeze: f64,
+    /// Waist roll toward the object before pressing (rad, magnitude).
+    pub incline: f64,
+    /// Clearance of the pre-hold pose from the object (m).
+    pub clearance: f64,
+}
+
+impl HoldParams {
+    pub fn new(object: &str, side: usize, strategy: Strategy) -> HoldParams {
+        HoldParams {
+            object: object.to_string(),
+            side,
+            strategy,
+            admittance: AdmittanceParams::default(),
+            squeeze: 0.005,
+            incline: 0.12,
+            clearance: 0.015,
+        }
+    }
+}
+
+/// Half extent of an object along a horizontal world direction `d` (unit, yaw only).
+fn half_extent_along(shape: &Shape, yaw: f64, d: [f64; 2]) -> f64 {
+    match shape {
+        Shape::Box { half_size } => {
+            let (s, c) = yaw.sin_cos();
+            // Object axes in the world.
+            let ax = [c, s];
+            let ay = [-s, c];
+            half_size[0] * (ax[0] * d[0] + ax[1] * d[1]).abs()
+                + half_size[1] * (ay[0] * d[0] + ay[1] * d[1]).abs()
+        }
+        Shape::Cylinder { radius, .. } => *radius,
+        Shape::Sphere { radius } => *radius,
+    }
+}
+
+/// Yaw of a body's orientation.
+fn body_yaw(q: [f64; 4]) -> f64 {
+    (2.0 * (q[0] * q[3] + q[1] * q[2])).atan2(1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
+}
+
+/// Half thickness of the wrist's touch zone across the forearm (m).
+pub const WRIST_HALF_WIDTH: f64 = 0.036;
+
+/// The torso's front on a side: a point on the front face of that half's touch zone at the
+/// zone's centre height, the outward front normal (horizontal, world) and the zone's touch
+/// sensor address.
+pub fn torso_front(w: &World, side: usize) -> ([f64; 3], [f64; 3]) {
+    let site = w.torso_zones[side.min(1)].1;
+    let c = w.sim.site_xpos(site);
+    let r = w.sim.site_xmat(site);
+    let h = w.sim.site_size(site);
+    let nx = [r[0], r[3], 0.0];
+    let n = (nx[0] * nx[0] + nx[1] * nx[1]).sqrt().max(1e-9);
+    let n = [nx[0] / n, nx[1] / n, 0.0];
+    ([c[0] + n[0] * h[0], c[1] + n[1] * h[0], c[2]], n)
+}
+
+/// Stages of `wrist_torso_hold` (paper Fig. 4c). The object stands on a support close in
+/// front of the torso's half on the holding side (placed there by `gripper_place` or by the
+/// scene). The wrist goes to a pre-hold pose in front of it (forearm across the body, the
+/// gripper pointing inward), the upper body inclines forward, the wrist closes the sandwich
+/// (pushes the object until the torso's touch zone feels it), then presses it against the
+/// torso — under admittance control of the wrist's touch force (force strategy) or to a fixed
+/// pose a few millimetres further (position strategy) — and the torso straightens, lifting
+/// the object off its support. The press persists after the step ends.
+pub fn wrist_torso_hold(world: &mut World, p: &HoldParams) -> Result<Vec<Stage>, String> {
+    let obj = object_info(world, &p.object)?;
+    let side = p.side.min(1);
+    let sign = if side == 0 { 1.0 } else { -1.0 };
+    let c = world.sim.xpos(obj.body);
+    let oyaw = body_yaw(world.sim.xquat(obj.body));
+    let (front, n) = torso_front(world, side);
+    let half = half_extent_along(&obj.shape, oyaw, [n[0], n[1]]);
+    // Gap between the object's back face and the torso's front, along the normal.
+    let gap = (c[0] - front[0]) * n[0] + (c[1] - front[1]) * n[1] - half;
+    if !(-0.01..=0.08).contains(&gap) {
+        return Err(format!(
+            "unreachable: the object is {:.0} mm from the torso's front (a wrist–torso hold \
+             needs it within 80 mm; place it there first)",
+            gap * 1e3
+        ));
+    }
+    let yaw = n[1].atan2(n[0]);
+    // Forearm across the body: the gripper points inward.
+    let rot = rot_z(yaw - sign * std::f64::consts::FRAC_PI_2);
+    let wrist_off = half + WRIST_HALF_WIDTH;
+    let wrist_at = move |along: f64, up: f64| Pose {
+        pos: [c[0] + n[0] * along, c[1] + n[1] * along, c[2] + up],
+        rot,
+    };
+    let kp = move |pose: Pose, duration: f64| -> KeypointFn {
+        Box::new(move |_| {
+            Ok(Keypoint {
+                frame: ArmFrame::Wrist,
+                straight_wrist: false,
+                pose,
+                orientation_cost: 0.3,
+                duration,
+            })
+        })
+    };
+    let mut stages = vec![
+        Stage::Move {
+            name: "clear of the object",
+            side,
+            keypoint: kp(wrist_at(wrist_off + p.clearance + 0.06, 0.05), 1.5),
+            tolerance: 0.01,
+            settle: 0.0,
+            stop_when: None,
+        },
+        Stage::Move {
+            name: "pre-hold",
+            side,
+            keypoint: kp(wrist_at(wrist_off + p.clearance, 0.0), 1.0),
+            tolerance: 0.006,
+            settle: 0.2,
+            stop_when: None,
+        },
+    ];
+    let waist_pitch = move |w: &mut World, pitch: f64, d: f64| {
+        let q = w.waist.reference(&w.control.upper);
+        let t = w.sim.time();
+        w.waist.move_to(&w.control.upper, [q[0], q[1], pitch], d, t);
+        Ok(())
+    };
+    let pitch0 = world.waist.reference(&world.control.upper)[2];
+    if p.incline > 0.0 {
+        let inc = p.incline;
+        stages.push(Stage::Action(
+            "incline",
+            Box::new(move |w: &mut World| waist_pitch(w, pitch0 + inc, 0.8)),
+        ));
+        stages.push(Stage::Wait(0.8));
+    }
+    let torso_sensor = world.torso_zones[side].0;
+    // The zone box bounds the whole torso; its surface at the object's height may lie deeper.
+    let travel = p.clearance + gap.max(0.0) + 0.015;
+    stages.push(Stage::Move {
+        name: "close the sandwich",
+        side,
+        keypoint: Box::new(move |w: &World| {
+            // From where the wrist's reference is now, along −n.
+            let pose = Pose {
+                pos: {
+                    let s = w.sim.site_xpos(w.zone_site(side, ArmFrame::Wrist));
+                    [s[0] - n[0] * travel, s[1] - n[1] * travel, s[2]]
+                },
+                rot,
+            };
+            Ok(Keypoint {
+                frame: ArmFrame::Wrist,
+                straight_wrist: false,
+                pose,
+                orientation_cost: 0.3,
+                duration: (travel / 0.03).max(0.5),
+            })
+        }),
+        tolerance: 0.01,
+        settle: 0.0,
+        stop_when: Some((
+            Box::new(move |w: &World| w.sim.sensordata()[torso_sensor] > 0.5),
+            "contact lost: the object never reached the torso",
+        )),
+    });
+    let normal = n;
+    match p.strategy {
+        Strategy::Force => stages.push(Stage::Press {
+            side,
+            frame: ArmFrame::Wrist,
+            normal: Box::new(move |_| normal),
+            params: p.admittance,
+            timeout: 4.0,
+        }),
+        Strategy::Position => {
+            let x = -p.squeeze;
+            stages.push(Stage::Action(
+                "press (position)",
+                Box::new(move |w: &mut World| {
+                    let t = w.sim.time();
+                    let World {
+                        sim, control, arms, ..
+                    } = w;
+                    arms[side]
+                        .press_position(
+                            sim,
+                            &control.upper,
+                            crate::manip::Contact {
+                                frame: ArmFrame::Wrist,
+                                normal,
+                            },
+                            x,
+                            0.5,
+                            t,
+                        )
+                        .map_err(|e| e.to_string())
+                }),
+            ));
+            stages.push(Stage::Wait(0.6));
+        }
+    }
+    if p.incline > 0.0 {
+        stages.push(Stage::Action(
+            "straighten",
+            Box::new(move |w: &mut World| waist_pitch(w, pitch0, 1.0)),
+        ));
+        stages.push(Stage::Wait(1.2));
+    }
+    let body = obj.body;
+    stages.push(Stage::Check(
+        "hold check",
+        Box::new(move |w: &World| body_hold_check(w, side, body, ArmFrame::Wrist)),
+    ));
+    Ok(stages)
+}
+
+/// A body hold holds: the pressing zone touches and the object is still next to it.
+pub fn body_hold_check(w: &World, side: usize, body: usize, frame: ArmFrame) -> Result<(), String> {
+    let f = w.zone_force(side, frame);
+    if f < 0.2 {
+        return Err(format!("contact lost: the {frame:?} zone reads {f:.2} N"));
+    }
+    let c = w.sim.xpos(body);
+    let z = w.sim.site_xpos(w.zone_site(side, frame));
+    let d = (0..3).map(|k| (c[k] - z[k]).powi(2)).sum::<f64>().sqrt();
+    if d > 0.15 {
+        return Err(format!(
+            "slipped: the object is {:.0} mm from the {frame:?}",
+            d * 1e3
+        ));
+    }
+    Ok(())
 }

@@ -1,5 +1,5 @@
 //! Running a task: the simulation thread's loop, the MCAP log, the summary.
-use crate::manip::{ArmDriver, WaistDriver};
+use crate::manip::{ArmDriver, ArmFrame, SensorSum, WaistDriver};
 use crate::sequencer::{SeqState, Sequencer};
 use crate::summary::{ObjectPose, Summary};
 use std::path::{Path, PathBuf};
@@ -98,6 +98,15 @@ pub struct World {
     pub pinch_sites: [usize; 2],
     /// Wrist force sensor (sensordata address) and its site, per side.
     wrist_force: [(usize, usize); 2],
+    /// Touch zones of each arm frame (sensordata address, site), per side, in
+    /// [`ArmFrame`] order (pinch: the mean of the two pads is not here; see the grippers).
+    zones: [[(SensorSum, usize); 3]; 2],
+    /// Torso touch zones (sensordata address, site), per side.
+    pub torso_zones: [(usize, usize); 2],
+    /// Base-height command for the policies (m); `None`: the policy's default.
+    height: Option<f64>,
+    /// The velocity command sent last (vx, vy, yaw rate).
+    velocity: [f64; 3],
 }
 
 impl World {
@@ -178,7 +187,31 @@ impl World {
                 sim.site_id("right_wrist_ft_site")?,
             ),
         ];
+        let mut zones = Vec::with_capacity(2);
+        for side in 0..2 {
+            let mut z = Vec::with_capacity(3);
+            for f in [ArmFrame::Pinch, ArmFrame::Wrist, ArmFrame::Forearm] {
+                z.push((
+                    SensorSum::new(&sim, &f.sensors(side))?,
+                    sim.site_id(&f.site(side))?,
+                ));
+            }
+            zones.push([z[0], z[1], z[2]]);
+        }
+        let zones = [zones[0], zones[1]];
+        let mut torso_zones = [(0, 0); 2];
+        for (side, z) in torso_zones.iter_mut().enumerate() {
+            let name = format!("touch_torso_{}", wbhold_control::SIDES[side]);
+            *z = (
+                sim.sensor(&name)?.adr,
+                sim.site_id(&format!("{name}_site"))?,
+            );
+        }
         Ok(World {
+            height: None,
+            velocity: [0.0; 3],
+            torso_zones,
+            zones,
             object_specs: task.objects.clone(),
             shoulders,
             pinch_sites,
@@ -218,6 +251,16 @@ impl World {
         ]
     }
 
+    /// Touch force on an arm frame's zone (N).
+    pub fn zone_force(&self, side: usize, frame: ArmFrame) -> f64 {
+        self.zones[side.min(1)][frame as usize].0.read(&self.sim)
+    }
+
+    /// The site of an arm frame.
+    pub fn zone_site(&self, side: usize, frame: ArmFrame) -> usize {
+        self.zones[side.min(1)][frame as usize].1
+    }
+
     /// The policy walking now, if any.
     pub fn walking(&self) -> Option<PolicyName> {
         self.walking
@@ -249,11 +292,16 @@ impl World {
         yaw_rate: f64,
     ) -> Result<(), RunError> {
         let switching = self.walking != Some(name);
+        let height = self.height;
+        self.velocity = [vx, vy, yaw_rate];
         let legs = self.policy_legs(name)?;
         let mut cmd = legs.policy().manifest().default_command();
         cmd.vx = vx;
         cmd.vy = vy;
         cmd.yaw_rate = yaw_rate;
+        if let Some(h) = height {
+            cmd.height = h;
+        }
         legs.set_command(cmd)?;
         if switching {
             legs.reset();
@@ -288,6 +336,17 @@ impl World {
         }
         self.sim.ctrl_mut().copy_from_slice(cmd);
         self.sim.step2()?;
+        Ok(())
+    }
+
+    /// Sets the policies' base-height command (m; `None`: their default) and applies it now
+    /// if a policy is walking.
+    pub fn set_height(&mut self, height: Option<f64>) -> Result<(), RunError> {
+        self.height = height;
+        if let Some(name) = self.walking {
+            let [vx, vy, w] = self.velocity;
+            self.set_walk_command(name, vx, vy, w)?;
+        }
         Ok(())
     }
 

@@ -159,6 +159,20 @@ impl Sequencer {
                     Err(why) => return self.not_started(index, time, p, why),
                 }
             }
+            Step::WristTorsoHold(h) => {
+                let mut params = primitive::HoldParams::new(&h.object, h.arm.index(), h.strategy);
+                params.admittance.force = h.force;
+                [
+                    params.admittance.m,
+                    params.admittance.b,
+                    params.admittance.k,
+                ] = h.admittance;
+                params.incline = h.incline;
+                match primitive::wrist_torso_hold(world, &params) {
+                    Ok(stages) => Some(Primitive::new("wrist_torso_hold", stages)),
+                    Err(why) => return self.not_started(index, time, p, why),
+                }
+            }
         };
         self.active = Some(Active {
             index,
@@ -209,7 +223,7 @@ impl Sequencer {
                     _ => None,
                 }
             }
-            Step::GripperGrasp(_) | Step::GripperPlace(_) => {
+            Step::GripperGrasp(_) | Step::GripperPlace(_) | Step::WristTorsoHold(_) => {
                 let prim = a.primitive.as_mut()?;
                 match prim.update(world) {
                     Progress::Running => None,

@@ -237,6 +237,13 @@ impl Model {
         Ok(self.inner.jnt_qposadr()[id] as usize)
     }
 
+    /// The body a geom belongs to.
+    pub fn geom_body(&self, geom: usize) -> usize {
+        self.inner.geom_bodyid()[geom] as usize
+    }
+    pub fn site_size(&self, site: usize) -> [f64; 3] {
+        self.inner.site_size()[site]
+    }
     pub fn geom_size(&self, geom: usize) -> [f64; 3] {
         self.inner.geom_size()[geom]
     }

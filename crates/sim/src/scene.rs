@@ -33,8 +33,11 @@ pub struct TouchZone {
     pub lateral: Option<bool>,
 }
 
-/// The touch zones of the paper's Fig. 1b: lateral torso, upper arms, forearms, wrists, pads.
-pub const TOUCH_ZONES: [TouchZone; 12] = [
+/// The touch zones of the paper's Fig. 1b: lateral torso, upper arms, forearms, wrists, pads —
+/// and the links between forearm and gripper (wrist roll, wrist pitch, gripper mount), so a
+/// contact anywhere along the forearm–wrist is felt (a touch sensor only counts contacts on its
+/// own body).
+pub const TOUCH_ZONES: [TouchZone; 18] = [
     TouchZone {
         sensor: "touch_torso_left",
         body: "torso_link",
@@ -73,6 +76,36 @@ pub const TOUCH_ZONES: [TouchZone; 12] = [
     TouchZone {
         sensor: "touch_right_wrist",
         body: "right_wrist_yaw_link",
+        lateral: None,
+    },
+    TouchZone {
+        sensor: "touch_left_wrist_roll",
+        body: "left_wrist_roll_link",
+        lateral: None,
+    },
+    TouchZone {
+        sensor: "touch_left_wrist_pitch",
+        body: "left_wrist_pitch_link",
+        lateral: None,
+    },
+    TouchZone {
+        sensor: "touch_left_gripper_mount",
+        body: "left_gripper_base_mount",
+        lateral: None,
+    },
+    TouchZone {
+        sensor: "touch_right_wrist_roll",
+        body: "right_wrist_roll_link",
+        lateral: None,
+    },
+    TouchZone {
+        sensor: "touch_right_wrist_pitch",
+        body: "right_wrist_pitch_link",
+        lateral: None,
+    },
+    TouchZone {
+        sensor: "touch_right_gripper_mount",
+        body: "right_gripper_base_mount",
         lateral: None,
     },
     TouchZone {

@@ -273,6 +273,28 @@ pub enum Step {
     GripperGrasp(GripperGrasp),
     /// Grasp (unless already held), move to a placement, release, retract.
     GripperPlace(GripperPlace),
+    /// Press an object against the torso with the wrist (admittance or position control).
+    WristTorsoHold(BodyHold),
+}
+
+/// A body-hold step (`wrist_torso_hold`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BodyHold {
+    pub object: String,
+    pub arm: Arm,
+    pub strategy: Strategy,
+    /// Commanded contact force (N).
+    pub force: f64,
+    /// Admittance virtual mass (kg), damping (N·s/m), stiffness (N/m): paper Eq. 2.
+    pub admittance: [f64; 3],
+    /// Forward incline of the upper body before pressing (rad).
+    pub incline: f64,
+}
+
+impl BodyHold {
+    pub const DEFAULT_FORCE: f64 = 5.0;
+    pub const DEFAULT_ADMITTANCE: [f64; 3] = [1.0, 120.0, 20.0];
+    pub const DEFAULT_INCLINE: f64 = 0.12;
 }
 
 /// Which arm (and gripper).
@@ -409,6 +431,7 @@ impl Step {
             Step::Walk(_) => "walk",
             Step::GripperGrasp(_) => "gripper_grasp",
             Step::GripperPlace(_) => "gripper_place",
+            Step::WristTorsoHold(_) => "wrist_torso_hold",
         }
     }
 
@@ -422,6 +445,7 @@ impl Step {
             // Typical times of the keypoint sequences (the run decides).
             Step::GripperGrasp(_) => 6.0,
             Step::GripperPlace(_) => 14.0,
+            Step::WristTorsoHold(_) => 7.0,
             other => other.duration().unwrap_or(0.0),
         }
     }
@@ -434,7 +458,7 @@ impl Step {
                 WalkUntil::Duration(d) => Some(d),
                 WalkUntil::Distance(_) => None,
             },
-            Step::GripperGrasp(_) | Step::GripperPlace(_) => None,
+            Step::GripperGrasp(_) | Step::GripperPlace(_) | Step::WristTorsoHold(_) => None,
         }
     }
 }

@@ -1,6 +1,6 @@
 //! Task file v0: walk the spanned TOML tree and build a [`TaskFile`].
 
-use crate::{Arm, GripperGrasp, GripperPlace, Strategy, TargetFrame};
+use crate::{Arm, BodyHold, GripperGrasp, GripperPlace, Strategy, TargetFrame};
 use std::ops::Range;
 use std::path::Path;
 
@@ -679,7 +679,76 @@ const STEP_KINDS: &[StepKindDef] = &[
         ],
         parse: step_gripper_place,
     },
+    StepKindDef {
+        name: "wrist_torso_hold",
+        keys: &[
+            "kind",
+            "object",
+            "arm",
+            "strategy",
+            "force",
+            "admittance",
+            "incline",
+        ],
+        parse: step_wrist_torso_hold,
+    },
 ];
+
+fn step_wrist_torso_hold(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
+    let object = object_ref(ctx, t, objects)?;
+    let arm = arm(ctx, t)?;
+    let strategy = strategy(ctx, t)?;
+    let force = t
+        .opt("force", |f, v| {
+            crate::value::number_with(ctx, f, v, Check::Positive, Some("a number > 0 (newtons)"))
+        })?
+        .unwrap_or(BodyHold::DEFAULT_FORCE);
+    let adm_allowed = "an array of 3 numbers [M (kg) > 0, B (N·s/m) > 0, K (N/m) ≥ 0]";
+    let admittance = t
+        .opt("admittance", |f, v| {
+            let a = numbers::<3>(ctx, f, v, Check::Finite, adm_allowed)?;
+            if a[0] > 0.0 && a[1] > 0.0 && a[2] >= 0.0 {
+                Ok(a)
+            } else {
+                Err(ctx.diag(
+                    v.span(),
+                    f,
+                    format!("invalid admittance {a:?}"),
+                    Some(adm_allowed.to_owned()),
+                ))
+            }
+        })?
+        .unwrap_or(BodyHold::DEFAULT_ADMITTANCE);
+    let incline = t
+        .opt("incline", |f, v| {
+            let x = crate::value::number_with(
+                ctx,
+                f,
+                v,
+                Check::Finite,
+                Some("a number in [0, 0.5] (rad)"),
+            )?;
+            if (0.0..=0.5).contains(&x) {
+                Ok(x)
+            } else {
+                Err(ctx.diag(
+                    v.span(),
+                    f,
+                    format!("out of range: {x}"),
+                    Some("a number in [0, 0.5] (rad)".to_owned()),
+                ))
+            }
+        })?
+        .unwrap_or(BodyHold::DEFAULT_INCLINE);
+    Ok(Step::WristTorsoHold(BodyHold {
+        object,
+        arm,
+        strategy,
+        force,
+        admittance,
+        incline,
+    }))
+}
 
 /// `object = "name"`: must name one of the task's `[[objects]]`.
 fn object_ref(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<String> {

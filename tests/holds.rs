@@ -1,0 +1,89 @@
+//! Body holds on nominal scenes (physics; run in release).
+mod common;
+use wbhold::World;
+use wbhold::manip::ArmFrame;
+use wbhold::primitive::{HoldParams, Primitive, Progress, Strategy, wrist_torso_hold};
+
+/// A 0.5 kg box on a small stand just in front of the torso's left half.
+const WRIST_SCENE: &str = r#"
+[task]
+name = "wrist_hold"
+[[props]]
+name = "stand"
+kind = "block"
+size = [0.03, 0.04, 0.01]
+pos = [0.125, 0.05, 0.85]
+[[objects]]
+name = "box"
+shape = "box"
+size = [0.03, 0.04, 0.06]
+mass = 0.5
+pos = [0.125, 0.05, 0.92]
+[[steps]]
+kind = "hold"
+duration = 1.0
+"#;
+
+fn drive(world: &mut World, prim: &mut Primitive, max_s: f64) -> Progress {
+    let mut cmd = vec![0.0; world.sim.nu()];
+    let end = world.sim.time() + max_s;
+    loop {
+        let p = prim.update(world);
+        if p != Progress::Running {
+            return p;
+        }
+        if world.sim.time() > end {
+            return Progress::Failed("test timeout".into());
+        }
+        world.tick(&mut cmd).expect("tick");
+    }
+}
+
+fn hold_world(src: &str) -> World {
+    let task = wbhold_task::parse_task_str(src, std::path::Path::new("w.toml")).unwrap();
+    let mut world = World::new(&common::assets(), &task).unwrap();
+    let mut cmd = vec![0.0; world.sim.nu()];
+    for _ in 0..300 {
+        world.tick(&mut cmd).unwrap();
+    }
+    world
+}
+
+#[test]
+fn wrist_torso_hold_admittance_settles_at_five_newtons_on_a_static_contact() {
+    let mut world = hold_world(WRIST_SCENE);
+    let stages = wrist_torso_hold(&mut world, &HoldParams::new("box", 0, Strategy::Force)).unwrap();
+    let mut prim = Primitive::new("wrist_torso_hold", stages);
+    assert_eq!(drive(&mut world, &mut prim, 15.0), Progress::Done);
+    // Keep holding: the wrist's contact force over 2 s, after 1 s to settle.
+    let mut cmd = vec![0.0; world.sim.nu()];
+    let (mut sum, mut n) = (0.0, 0);
+    for i in 0..3000 {
+        world.tick(&mut cmd).unwrap();
+        if i >= 1000 {
+            sum += world.zone_force(0, ArmFrame::Wrist);
+            n += 1;
+        }
+    }
+    let mean = sum / n as f64;
+    eprintln!("mean wrist force {mean:.2} N");
+    assert!((mean - 5.0).abs() <= 1.0, "mean wrist force {mean:.2} N");
+    wbhold::primitive::body_hold_check(&world, 0, world.objects[0].1, ArmFrame::Wrist)
+        .expect("still held");
+    // Pressed against the torso, not pushed off its stand.
+    assert!(world.sim.xpos(world.objects[0].1)[2] > 0.9);
+}
+
+#[test]
+fn a_hold_on_an_object_far_from_the_torso_fails_with_the_reason() {
+    let src = WRIST_SCENE.replace("pos = [0.125, 0.05, 0.92]", "pos = [0.40, 0.05, 0.92]");
+    let mut world = hold_world(&src);
+    let err = match wrist_torso_hold(&mut world, &HoldParams::new("box", 0, Strategy::Force)) {
+        Ok(_) => panic!("a box 0.4 m ahead was accepted for a wrist-torso hold"),
+        Err(e) => e,
+    };
+    assert!(
+        err.contains("unreachable") && err.contains("torso"),
+        "{err}"
+    );
+}
