@@ -105,3 +105,65 @@ fn an_unreachable_bottle_fails_the_grasp_with_the_reason() {
     };
     assert!(err.contains("unreachable"), "{err}");
 }
+
+fn yaw(world: &World) -> f64 {
+    let q = world.sim.xquat(world.pelvis);
+    (2.0 * (q[0] * q[3] + q[1] * q[2])).atan2(1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
+}
+
+/// Walks under HOMIE with a velocity command until `until` holds (true) or `max_s` passes or
+/// the robot falls (false).
+fn walk_until(
+    world: &mut World,
+    cmd3: [f64; 3],
+    max_s: f64,
+    mut until: impl FnMut(&World) -> bool,
+) -> bool {
+    world
+        .set_walk_command(wbhold_task::PolicyName::Homie, cmd3[0], cmd3[1], cmd3[2])
+        .expect("policy");
+    let mut cmd = vec![0.0; world.sim.nu()];
+    let end = world.sim.time() + max_s;
+    while world.sim.time() < end {
+        if until(world) {
+            return true;
+        }
+        world.tick(&mut cmd).expect("tick");
+        if world.fallen() {
+            return false;
+        }
+    }
+    false
+}
+
+#[test]
+fn a_grasped_bottle_is_still_held_after_turning_and_walking_five_metres() {
+    let task = wbhold_task::parse_task_str(SCENE, std::path::Path::new("grasp.toml")).unwrap();
+    let mut world = World::new(&common::assets(), &task).unwrap();
+    let mut cmd = vec![0.0; world.sim.nu()];
+    for _ in 0..500 {
+        world.tick(&mut cmd).unwrap();
+    }
+    let stages = wbhold::primitive::gripper_grasp(
+        &mut world,
+        &GraspParams::new("bottle", 0, Strategy::Force),
+    )
+    .unwrap();
+    let mut prim = Primitive::new("grasp", stages);
+    assert_eq!(run(&mut world, &mut prim, 10.0), Progress::Done);
+    let body = world.objects[0].1;
+    assert!(
+        walk_until(&mut world, [0.0, 0.0, 0.6], 10.0, |w| yaw(w).abs() > 3.0),
+        "turn"
+    );
+    let p0 = world.sim.xpos(world.pelvis);
+    assert!(
+        walk_until(&mut world, [0.5, 0.0, 0.0], 20.0, |w| {
+            let p = w.sim.xpos(w.pelvis);
+            (p[0] - p0[0]).hypot(p[1] - p0[1]) > 5.0
+        }),
+        "walk 5 m"
+    );
+    wbhold::primitive::held_check(&world, 0, body).expect("still in the gripper");
+    assert!(world.sim.xpos(body)[2] > 0.6, "carried, not dragged");
+}
