@@ -821,6 +821,10 @@ fn body_yaw(q: [f64; 4]) -> f64 {
     (2.0 * (q[0] * q[3] + q[1] * q[2])).atan2(1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
 }
 
+/// Largest gap between an object and the torso's front (m, measured to the front face of the
+/// torso's touch zone, which bounds the chest) that a wrist–torso hold accepts.
+pub const MAX_HOLD_GAP: f64 = 0.08;
+
 /// Half thickness of the wrist's touch zone across the forearm (m).
 pub const WRIST_HALF_WIDTH: f64 = 0.036;
 
@@ -856,11 +860,12 @@ pub fn wrist_torso_hold(world: &mut World, p: &HoldParams) -> Result<Vec<Stage>,
     let half = half_extent_along(&obj.shape, oyaw, [n[0], n[1]]);
     // Gap between the object's back face and the torso's front, along the normal.
     let gap = (c[0] - front[0]) * n[0] + (c[1] - front[1]) * n[1] - half;
-    if !(-0.01..=0.08).contains(&gap) {
+    if !(-0.01..=MAX_HOLD_GAP).contains(&gap) {
         return Err(format!(
             "unreachable: the object is {:.0} mm from the torso's front (a wrist–torso hold \
-             needs it within 80 mm; place it there first)",
-            gap * 1e3
+             needs it within {:.0} mm; place it there first)",
+            gap * 1e3,
+            MAX_HOLD_GAP * 1e3
         ));
     }
     let yaw = n[1].atan2(n[0]);
