@@ -24,21 +24,6 @@ kind = "hold"
 duration = 1.0
 "#;
 
-fn drive(world: &mut World, prim: &mut Primitive, max_s: f64) -> Progress {
-    let mut cmd = vec![0.0; world.sim.nu()];
-    let end = world.sim.time() + max_s;
-    loop {
-        let p = prim.update(world);
-        if p != Progress::Running {
-            return p;
-        }
-        if world.sim.time() > end {
-            return Progress::Failed("test timeout".into());
-        }
-        world.tick(&mut cmd).expect("tick");
-    }
-}
-
 fn hold_world(src: &str) -> World {
     let task = wbhold_task::parse_task_str(src, std::path::Path::new("w.toml")).unwrap();
     let mut world = World::new(&common::assets(), &task).unwrap();
@@ -54,7 +39,7 @@ fn wrist_torso_hold_admittance_settles_at_five_newtons_on_a_static_contact() {
     let mut world = hold_world(WRIST_SCENE);
     let stages = wrist_torso_hold(&mut world, &HoldParams::new("box", 0, Strategy::Force)).unwrap();
     let mut prim = Primitive::new("wrist_torso_hold", stages);
-    assert_eq!(drive(&mut world, &mut prim, 15.0), Progress::Done);
+    assert_eq!(common::drive(&mut world, &mut prim, 15.0), Progress::Done);
     // Keep holding: the wrist's contact force over 2 s, after 1 s to settle.
     let mut cmd = vec![0.0; world.sim.nu()];
     let (mut sum, mut n) = (0.0, 0);

@@ -22,21 +22,6 @@ kind = "hold"
 duration = 1.0
 "#;
 
-fn run(world: &mut World, prim: &mut Primitive, max_s: f64) -> Progress {
-    let mut cmd = vec![0.0; world.sim.nu()];
-    let end = world.sim.time() + max_s;
-    loop {
-        let p = prim.update(world);
-        if p != Progress::Running {
-            return p;
-        }
-        if world.sim.time() > end {
-            return Progress::Failed("test timeout".into());
-        }
-        world.tick(&mut cmd).expect("tick");
-    }
-}
-
 #[test]
 fn gripper_place_moves_a_bottle_in_front_of_the_torso() {
     let task = wbhold_task::parse_task_str(SCENE, std::path::Path::new("grasp.toml")).unwrap();
@@ -53,7 +38,7 @@ fn gripper_place_moves_a_bottle_in_front_of_the_torso() {
         };
         let stages = gripper_place(&mut world, &p).unwrap();
         let mut prim = Primitive::new("place", stages);
-        let r = run(&mut world, &mut prim, 20.0);
+        let r = common::drive(&mut world, &mut prim, 20.0);
         eprintln!("{strategy:?}: {r:?}");
         assert_eq!(r, Progress::Done, "{strategy:?}");
     }
@@ -150,7 +135,7 @@ fn a_grasped_bottle_is_still_held_after_turning_and_walking_five_metres() {
     )
     .unwrap();
     let mut prim = Primitive::new("grasp", stages);
-    assert_eq!(run(&mut world, &mut prim, 10.0), Progress::Done);
+    assert_eq!(common::drive(&mut world, &mut prim, 10.0), Progress::Done);
     let body = world.objects[0].1;
     assert!(
         walk_until(&mut world, [0.0, 0.0, 0.6], 10.0, |w| yaw(w).abs() > 3.0),

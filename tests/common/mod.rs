@@ -65,3 +65,24 @@ pub fn validate_mcap_py(path: &Path) -> serde_json::Value {
     let last = stdout.lines().last().unwrap_or("");
     serde_json::from_str(last).expect("validator prints JSON")
 }
+
+/// Drives a primitive tick by tick until it ends (or `max_s` simulated seconds pass).
+pub fn drive(
+    world: &mut wbhold::World,
+    prim: &mut wbhold::primitive::Primitive,
+    max_s: f64,
+) -> wbhold::primitive::Progress {
+    use wbhold::primitive::Progress;
+    let mut cmd = vec![0.0; world.sim.nu()];
+    let end = world.sim.time() + max_s;
+    loop {
+        let p = prim.update(world);
+        if p != Progress::Running {
+            return p;
+        }
+        if world.sim.time() > end {
+            return Progress::Failed("test timeout".into());
+        }
+        world.tick(&mut cmd).expect("tick");
+    }
+}

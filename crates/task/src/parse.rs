@@ -698,11 +698,8 @@ fn step_wrist_torso_hold(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -
     let object = object_ref(ctx, t, objects)?;
     let arm = arm(ctx, t)?;
     let strategy = strategy(ctx, t)?;
-    let force = t
-        .opt("force", |f, v| {
-            crate::value::number_with(ctx, f, v, Check::Positive, Some("a number > 0 (newtons)"))
-        })?
-        .unwrap_or(BodyHold::DEFAULT_FORCE);
+    let force =
+        opt_positive(ctx, t, "force", "a number > 0 (newtons)")?.unwrap_or(BodyHold::DEFAULT_FORCE);
     let adm_allowed = "an array of 3 numbers [M (kg) > 0, B (N·s/m) > 0, K (N/m) ≥ 0]";
     let admittance = t
         .opt("admittance", |f, v| {
@@ -802,15 +799,7 @@ fn grasp_fields(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Gripp
     let object = object_ref(ctx, t, objects)?;
     let arm = arm(ctx, t)?;
     let strategy = strategy(ctx, t)?;
-    let grip_force = t.opt("grip_force", |f, v| {
-        crate::value::number_with(
-            ctx,
-            f,
-            v,
-            Check::Positive,
-            Some("a number > 0 (newtons per pad)"),
-        )
-    })?;
+    let grip_force = opt_positive(ctx, t, "grip_force", "a number > 0 (newtons per pad)")?;
     let pre_pre_grasp = boolean(ctx, t, "pre_pre_grasp")?.unwrap_or(false);
     Ok(GripperGrasp {
         object,
@@ -838,10 +827,7 @@ fn step_gripper_place(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R
     let frame = t
         .opt("frame", |f, v| enum_value(ctx, f, v, &frames))?
         .unwrap_or_default();
-    let tolerance = t
-        .opt("tolerance", |f, v| {
-            crate::value::number_with(ctx, f, v, Check::Positive, Some("a number > 0 (metres)"))
-        })?
+    let tolerance = opt_positive(ctx, t, "tolerance", "a number > 0 (metres)")?
         .unwrap_or(GripperPlace::DEFAULT_TOLERANCE);
     Ok(Step::GripperPlace(GripperPlace {
         grasp,
@@ -871,18 +857,8 @@ fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
     let vy = vel("vy", VEL_ALLOWED)?;
     let yaw_rate = vel("yaw_rate", YAW_RATE_ALLOWED)?;
     let dist_allowed = "a finite number > 0 (metres)";
-    let dur = t.opt("duration", |f, v| {
-        crate::value::number_with(
-            ctx,
-            f,
-            v,
-            Check::Positive,
-            Some("a finite number > 0 (seconds)"),
-        )
-    })?;
-    let dist = t.opt("distance", |f, v| {
-        crate::value::number_with(ctx, f, v, Check::Positive, Some(dist_allowed))
-    })?;
+    let dur = opt_positive(ctx, t, "duration", "a finite number > 0 (seconds)")?;
+    let dist = opt_positive(ctx, t, "distance", dist_allowed)?;
     let until = match (dur, dist) {
         (Some(d), None) => WalkUntil::Duration(d),
         (None, Some(d)) => {
@@ -919,15 +895,7 @@ fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
     let policy = t
         .opt("policy", |f, v| enum_value(ctx, f, v, &policies))?
         .unwrap_or_default();
-    let timeout = t.opt("timeout", |f, v| {
-        crate::value::number_with(
-            ctx,
-            f,
-            v,
-            Check::Positive,
-            Some("a finite number > 0 (seconds)"),
-        )
-    })?;
+    let timeout = opt_positive(ctx, t, "timeout", "a finite number > 0 (seconds)")?;
     Ok(Step::Walk(Walk {
         vx,
         vy,
@@ -936,6 +904,13 @@ fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
         policy,
         timeout,
     }))
+}
+
+/// An optional number > 0 under `key`.
+fn opt_positive(ctx: &Ctx<'_>, t: &Table<'_, '_>, key: &str, allowed: &str) -> R<Option<f64>> {
+    t.opt(key, |f, v| {
+        crate::value::number_with(ctx, f, v, Check::Positive, Some(allowed))
+    })
 }
 
 fn step_kind_names() -> Vec<&'static str> {
