@@ -536,6 +536,12 @@ pub fn gripper_grasp(world: &mut World, p: &GraspParams) -> Result<Vec<Stage>, S
         "grasp check",
         Box::new(move |w: &World| {
             let c = w.sim.xpos(body);
+            if c[2] < c0[2] - 0.05 {
+                return Err(format!(
+                    "dropped: the object fell {:.0} cm (knocked off or slipped out)",
+                    (c0[2] - c[2]) * 100.0
+                ));
+            }
             if c[2] - c0[2] < need {
                 return Err(format!(
                     "slipped: the object rose {:.1} cm of {:.1}",
@@ -670,7 +676,9 @@ pub fn gripper_place(world: &mut World, p: &PlaceParams) -> Result<Vec<Stage>, S
                     }
                     lower_to(w, -0.04)
                 }),
-                tolerance: 0.01,
+                // The move stops at contact, long before its end: the overshoot only needs to
+                // be reached approximately (the arm may not reach 4 cm below every placement).
+                tolerance: 0.045,
                 settle: 0.0,
                 stop_when: Some((
                     Box::new(move |w: &World| {
