@@ -8,6 +8,7 @@ pub mod primitive;
 pub mod report;
 pub mod run;
 pub mod sequencer;
+pub mod shard;
 pub mod summary;
 
 pub use run::{RunError, RunOptions, StopReason, World, run_task};
