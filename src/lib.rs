@@ -1,6 +1,7 @@
 //! The `wbhold` application: running tasks (the simulation loop, logging, summary).
 //! The command line lives in `main.rs`; everything it does is here so tests can call it.
 pub mod arm;
+pub mod exp_grasp;
 pub mod experiments;
 pub mod ik_cmd;
 pub mod manip;

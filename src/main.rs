@@ -55,6 +55,11 @@ enum Command {
         #[command(subcommand)]
         which: Experiment,
     },
+    /// Work on experiment reports.
+    Report {
+        #[command(subcommand)]
+        which: ReportCmd,
+    },
     /// Write the composed scene of a task as MJCF, loadable by MuJoCo's viewer and bindings.
     Scene {
         task: PathBuf,
@@ -69,6 +74,8 @@ enum Experiment {
     Reach(ArmArgs),
     /// Fig. 6: the left pinch point follows a 0.1 m circle in the world y-z plane.
     Circle(ArmArgs),
+    /// Table III: grasp and place a bottle of several weights, force vs position strategy.
+    GraspPlace(GraspPlaceArgs),
     /// Table II: velocity tracking at vx = 1 m/s under loads at the pinch points.
     Velocity {
         #[arg(long)]
@@ -87,6 +94,53 @@ enum Experiment {
         #[arg(long)]
         threads: Option<usize>,
     },
+}
+
+#[derive(Subcommand, Debug)]
+enum ReportCmd {
+    /// Join the shards of a sharded experiment (`--shard K/N`) into the full results.
+    Merge {
+        /// Shard result folders (each with a results.json).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder of the merged results.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(clap::Args, Debug)]
+struct GraspPlaceArgs {
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Trials per strategy and weight.
+    #[arg(long, default_value_t = 20)]
+    trials: usize,
+    /// Bottle weights (g), comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "250,500,750,1000")]
+    weights: Vec<u32>,
+    /// Strategies, comma-separated: force, position.
+    #[arg(long, value_delimiter = ',', default_value = "force,position")]
+    strategy: Vec<String>,
+    /// Seed of the bottle's start-pose draw.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Range MIN,MAX of the bottle's start x (world, m).
+    #[arg(long, value_delimiter = ',', value_name = "MIN,MAX", default_values_t = wbhold::exp_grasp::POSE_X)]
+    pose_x: Vec<f64>,
+    /// Range MIN,MAX of the bottle's start y (world, m).
+    #[arg(long, value_delimiter = ',', value_name = "MIN,MAX", default_values_t = wbhold::exp_grasp::POSE_Y)]
+    pose_y: Vec<f64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Run only shard K of N (1-based): the jobs with index i % N == K-1.
+    #[arg(long)]
+    shard: Option<String>,
+    /// Task file giving the scene, object, arm and place target.
+    #[arg(long, default_value = "tasks/place.toml")]
+    task: PathBuf,
 }
 
 #[derive(clap::Args, Debug)]
@@ -129,6 +183,14 @@ fn arm_options(a: &ArmArgs) -> Result<wbhold::experiments::ArmExperiment> {
         o.threads = t.max(1);
     }
     Ok(o)
+}
+
+/// A MIN,MAX pair.
+fn range2(name: &str, v: &[f64]) -> Result<[f64; 2]> {
+    match v {
+        [a, b] => Ok([*a, *b]),
+        _ => bail!("{name} takes two numbers MIN,MAX, got {} values", v.len()),
+    }
 }
 
 fn print_report(name: &str, out: &std::path::Path) {
@@ -260,6 +322,56 @@ fn real_main() -> Result<bool> {
             let task = wbhold_task::parse_task_file(&args.task)?;
             wbhold::experiments::circle(&task, &arm_options(&args)?, &args.out)?;
             print_report("circle", &args.out);
+            Ok(true)
+        }
+        Command::Experiment {
+            which: Experiment::GraspPlace(a),
+        } => {
+            let strategies = a
+                .strategy
+                .iter()
+                .map(|s| {
+                    wbhold::exp_grasp::parse_strategy(s).with_context(|| {
+                        format!("unknown strategy `{s}`; allowed: force, position")
+                    })
+                })
+                .collect::<Result<_>>()?;
+            let shard = a
+                .shard
+                .as_deref()
+                .map(wbhold::shard::Shard::parse)
+                .transpose()
+                .map_err(anyhow::Error::msg)?;
+            let task = wbhold_task::parse_task_file(&a.task)?;
+            let opts = wbhold::exp_grasp::GraspPlaceOptions {
+                trials: a.trials,
+                weights_g: a.weights,
+                strategies,
+                seed: a.seed,
+                pose_x: range2("--pose-x", &a.pose_x)?,
+                pose_y: range2("--pose-y", &a.pose_y)?,
+                threads: a.threads.map(|t| t.max(1)).unwrap_or_else(|| {
+                    std::thread::available_parallelism()
+                        .map(|n| n.get())
+                        .unwrap_or(1)
+                }),
+                shard,
+            };
+            let wall = std::time::Instant::now();
+            let res = wbhold::exp_grasp::grasp_place(&task, &opts, &a.out)?;
+            print_report("grasp-place", &a.out);
+            println!(
+                "grasp-place: {} trials in {:.0} s wall",
+                res.trials.len(),
+                wall.elapsed().as_secs_f64()
+            );
+            Ok(true)
+        }
+        Command::Report {
+            which: ReportCmd::Merge { dirs, out },
+        } => {
+            wbhold::exp_grasp::merge(&dirs, &out)?;
+            print_report("merge", &out);
             Ok(true)
         }
         Command::Scene { task, out } => {
