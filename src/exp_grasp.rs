@@ -26,12 +26,12 @@ pub const FORMAT: u32 = 1;
 /// Standing before the grasp (s).
 pub const STAND_S: f64 = 0.5;
 /// Default range of the bottle's start x (world, m; robot at the origin facing +x). The grasp's IK
-/// reaches x ≤ 0.43 (y ≤ 0.22) from the standing pose; below x = 0.40 the force strategy's
-/// `lower until supported` cannot plan its keypoint 4 cm under the placement (see README).
-pub const POSE_X: [f64; 2] = [0.40, 0.43];
+/// reaches x ≤ 0.43 (y ≤ 0.22) from the standing pose; nearer than x ≈ 0.36 the pre-grasp
+/// approach starts to knock the bottle (see README).
+pub const POSE_X: [f64; 2] = [0.36, 0.43];
 /// Default range of the bottle's start y (world, m; +y is the robot's left). At y ≥ 0.24 the grasp
-/// reaches only x ≤ 0.42.
-pub const POSE_Y: [f64; 2] = [0.14, 0.22];
+/// reaches only x ≤ 0.42 (those poses fall back to a pitched-down grasp).
+pub const POSE_Y: [f64; 2] = [0.12, 0.26];
 /// Simulated-time cap of one primitive (s); every stage has its own end, this only guards.
 pub const PRIMITIVE_CAP_S: f64 = 40.0;
 
