@@ -29,6 +29,9 @@ pub fn arm_joints(side: usize) -> [&'static str; 7] {
     std::array::from_fn(|i| all[start + i])
 }
 
+/// Time constant of the press-force low-pass used for checks (s).
+pub const PRESS_FILTER_S: f64 = 0.2;
+
 /// Wrist pitch/yaw bound of a straight-wrist keypoint (rad).
 pub const STRAIGHT_WRIST: f64 = 0.6;
 
@@ -193,6 +196,8 @@ pub struct ArmDriver {
     qdd: [f64; 7],
     /// Last measured contact force of a press (N), for logging and checks.
     pub press_force: f64,
+    /// [`ArmDriver::press_force`] low-passed (time constant [`PRESS_FILTER_S`]): contacts chatter.
+    pub press_force_filtered: f64,
     /// Model site of each [`ArmFrame`].
     sites: [usize; 3],
     /// The arm's joint positions at start-up (the home pose).
@@ -257,6 +262,7 @@ impl ArmDriver {
             qd: [0.0; 7],
             qdd: [0.0; 7],
             press_force: 0.0,
+            press_force_filtered: 0.0,
             sites,
             home,
         })
@@ -545,6 +551,8 @@ impl ArmDriver {
             } => {
                 let f = sensors.read(sim);
                 self.press_force = f;
+                let a = (sim.timestep() / PRESS_FILTER_S).min(1.0);
+                self.press_force_filtered += a * (f - self.press_force_filtered);
                 adm.update(f, sim.timestep());
                 for i in 0..7 {
                     self.q[i] = q0[i] + dqdx[i] * adm.x;

@@ -282,8 +282,8 @@ fn check_stage(
             timeout,
             ..
         } => {
-            let f = world.arms[*side].press_force;
-            if (f - params.force).abs() <= 1.0 {
+            let f = world.arms[*side].press_force_filtered;
+            if (f - params.force).abs() <= (0.15 * params.force).max(1.0) {
                 let s = since.get_or_insert(t);
                 if t - *s >= 0.3 {
                     return Progress::Done;
@@ -294,7 +294,7 @@ fn check_stage(
             if elapsed > *timeout {
                 Progress::Failed(format!(
                     "contact lost: the press did not settle at {:.1} N within {timeout:.1} s \
-                     (reads {f:.1} N)",
+                     (reads {f:.1} N, low-passed)",
                     params.force
                 ))
             } else {
@@ -792,6 +792,9 @@ pub struct HoldParams {
     pub incline: f64,
     /// Clearance of the pre-hold pose from the object (m).
     pub clearance: f64,
+    /// Press this fraction of the object's half height above its centre (keeps the forearm off
+    /// a support the object stands on).
+    pub press_above: f64,
 }
 
 impl HoldParams {
@@ -804,6 +807,7 @@ impl HoldParams {
             squeeze: 0.005,
             incline: 0.12,
             clearance: 0.015,
+            press_above: 0.0,
         }
     }
 }
@@ -880,8 +884,10 @@ pub fn wrist_torso_hold(world: &mut World, p: &HoldParams) -> Result<Vec<Stage>,
     // Forearm across the body: the gripper points inward.
     let rot = rot_z(yaw - sign * std::f64::consts::FRAC_PI_2);
     let wrist_off = half + WRIST_HALF_WIDTH;
+    // Press a little above the object's centre, keeping the forearm clear of its support.
+    let zp = c[2] + p.press_above * obj.shape.half_height();
     let wrist_at = move |along: f64, up: f64| Pose {
-        pos: [c[0] + n[0] * along, c[1] + n[1] * along, c[2] + up],
+        pos: [c[0] + n[0] * along, c[1] + n[1] * along, zp + up],
         rot,
     };
     let kp = move |pose: Pose, duration: f64| -> KeypointFn {
@@ -930,7 +936,7 @@ pub fn wrist_torso_hold(world: &mut World, p: &HoldParams) -> Result<Vec<Stage>,
     }
     let torso_sensor = world.torso_zones[side].0;
     // The zone box bounds the whole torso; its surface at the object's height may lie deeper.
-    let travel = p.clearance + gap.max(0.0) + 0.015;
+    let travel = p.clearance + gap.max(0.0) + 0.05;
     stages.push(Stage::Move {
         name: "close the sandwich",
         side,
@@ -965,7 +971,7 @@ pub fn wrist_torso_hold(world: &mut World, p: &HoldParams) -> Result<Vec<Stage>,
             frame: ArmFrame::Wrist,
             normal: Box::new(move |_| normal),
             params: p.admittance,
-            timeout: 4.0,
+            timeout: 6.0,
         }),
         Strategy::Position => {
             let x = -p.squeeze;
@@ -1011,7 +1017,12 @@ pub fn wrist_torso_hold(world: &mut World, p: &HoldParams) -> Result<Vec<Stage>,
 
 /// A body hold holds: the pressing zone touches and the object is still next to it.
 pub fn body_hold_check(w: &World, side: usize, body: usize, frame: ArmFrame) -> Result<(), String> {
-    let f = w.zone_force(side, frame);
+    // A pressing arm's low-passed force: contacts chatter tick to tick.
+    let f = if w.arms[side.min(1)].pressing() {
+        w.arms[side.min(1)].press_force_filtered
+    } else {
+        w.zone_force(side, frame)
+    };
     if f < 0.2 {
         return Err(format!("contact lost: the {frame:?} zone reads {f:.2} N"));
     }

@@ -368,7 +368,9 @@ impl World {
     }
 
     /// Start (or change) walking with a velocity command.
+    /// HOMIE is not trained to walk squatting, so a walk restores the default base height.
     pub fn walk(&mut self, walk: &Walk) -> Result<(), RunError> {
+        self.height = None;
         self.set_walk_command(walk.policy, walk.vx, walk.vy, walk.yaw_rate)
     }
 

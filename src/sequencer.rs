@@ -4,7 +4,7 @@ use crate::primitive::{self, GraspParams, PlaceParams, Primitive, Progress};
 use crate::run::{RunError, World};
 use crate::summary::StepResult;
 use wbhold_log::{Event, Level, McapLogger};
-use wbhold_task::{GripperGrasp, Step, TargetFrame, WalkUntil};
+use wbhold_task::{GripperGrasp, PolicyName, Step, TargetFrame, WalkUntil};
 
 fn grasp_params(g: &GripperGrasp) -> GraspParams {
     let mut p = GraspParams::new(&g.object, g.arm.index(), g.strategy);
@@ -125,8 +125,14 @@ impl Sequencer {
         })?;
         self.results.push(StepResult::started(index, step, time));
         let primitive = match step {
-            Step::Hold { .. } => {
-                world.hold_still()?;
+            Step::Hold { height, .. } => {
+                if let Some(h) = height {
+                    world.set_height(Some(*h))?;
+                    let policy = world.walking().unwrap_or(PolicyName::Homie);
+                    world.set_walk_command(policy, 0.0, 0.0, 0.0)?;
+                } else {
+                    world.hold_still()?;
+                }
                 None
             }
             Step::Stand { .. } => {
@@ -168,6 +174,7 @@ impl Sequencer {
                     params.admittance.k,
                 ] = h.admittance;
                 params.incline = h.incline;
+                params.press_above = h.press_above;
                 match primitive::wrist_torso_hold(world, &params) {
                     Ok(stages) => Some(Primitive::new("wrist_torso_hold", stages)),
                     Err(why) => return self.not_started(index, time, p, why),
@@ -206,7 +213,7 @@ impl Sequencer {
         // Half a tick of slack so float time reaches exact durations.
         let half_tick = world.sim.timestep() * 0.5;
         match &self.steps[a.index] {
-            Step::Hold { duration } | Step::Stand { duration } => {
+            Step::Hold { duration, .. } | Step::Stand { duration } => {
                 (elapsed + half_tick >= *duration).then_some(Ok(()))
             }
             Step::Walk(w) => {

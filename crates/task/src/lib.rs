@@ -264,7 +264,12 @@ pub enum PropKind {
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Step {
     /// Stand and hold the current grasp for `duration` seconds.
-    Hold { duration: f64 },
+    Hold {
+        duration: f64,
+        /// Base-height command of the walking policy while holding still (m; squat below 0.74
+        /// for HOMIE). Given, the walking policy (HOMIE unless one walks already) takes the legs.
+        height: Option<f64>,
+    },
     /// Stand still under the standing controller (no policy) for `duration` seconds.
     Stand { duration: f64 },
     /// Walk with a velocity command (heading frame) for a time or a distance.
@@ -289,6 +294,8 @@ pub struct BodyHold {
     pub admittance: [f64; 3],
     /// Forward incline of the upper body before pressing (rad).
     pub incline: f64,
+    /// Press this fraction of the object's half height above its centre.
+    pub press_above: f64,
 }
 
 impl BodyHold {
@@ -453,7 +460,7 @@ impl Step {
     /// Fixed duration in seconds, if the step has one.
     pub fn duration(&self) -> Option<f64> {
         match self {
-            Step::Hold { duration } | Step::Stand { duration } => Some(*duration),
+            Step::Hold { duration, .. } | Step::Stand { duration } => Some(*duration),
             Step::Walk(w) => match w.until {
                 WalkUntil::Duration(d) => Some(d),
                 WalkUntil::Distance(_) => None,

@@ -637,7 +637,7 @@ struct StepKindDef {
 const STEP_KINDS: &[StepKindDef] = &[
     StepKindDef {
         name: "hold",
-        keys: &["kind", "duration"],
+        keys: &["kind", "duration", "height"],
         parse: step_hold,
     },
     StepKindDef {
@@ -689,6 +689,7 @@ const STEP_KINDS: &[StepKindDef] = &[
             "force",
             "admittance",
             "incline",
+            "press_above",
         ],
         parse: step_wrist_torso_hold,
     },
@@ -737,7 +738,24 @@ fn step_wrist_torso_hold(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -
             }
         })?
         .unwrap_or(BodyHold::DEFAULT_INCLINE);
+    let pa_allowed = "a number in [-0.8, 0.8]: a fraction of the object's half height";
+    let press_above = t
+        .opt("press_above", |f, v| {
+            let x = crate::value::number_with(ctx, f, v, Check::Finite, Some(pa_allowed))?;
+            if (-0.8..=0.8).contains(&x) {
+                Ok(x)
+            } else {
+                Err(ctx.diag(
+                    v.span(),
+                    f,
+                    format!("out of range: {x}"),
+                    Some(pa_allowed.to_owned()),
+                ))
+            }
+        })?
+        .unwrap_or(0.0);
     Ok(Step::WristTorsoHold(BodyHold {
+        press_above,
         object,
         arm,
         strategy,
@@ -925,7 +943,22 @@ fn duration(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<f64> {
 }
 
 fn step_hold(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
+    let height_allowed = "a number in [0.24, 0.74] (m): the walking policy's base height";
+    let height = t.opt("height", |f, v| {
+        let h = crate::value::number_with(ctx, f, v, Check::Finite, Some(height_allowed))?;
+        if (0.24..=0.74).contains(&h) {
+            Ok(h)
+        } else {
+            Err(ctx.diag(
+                v.span(),
+                f,
+                format!("out of range: {h}"),
+                Some(height_allowed.to_owned()),
+            ))
+        }
+    })?;
     Ok(Step::Hold {
+        height,
         duration: duration(ctx, t)?,
     })
 }

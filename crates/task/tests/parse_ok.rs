@@ -20,7 +20,13 @@ fn stand_example_parses() {
     assert!(t.task.description.is_some());
     assert_eq!(t.robot, RobotOptions::default());
     assert_eq!(t.sim, SimOptions::default());
-    assert_eq!(t.steps, vec![Step::Hold { duration: 20.0 }]);
+    assert_eq!(
+        t.steps,
+        vec![Step::Hold {
+            duration: 20.0,
+            height: None
+        }]
+    );
     assert_eq!(t.total_duration(), 20.0);
 
     let [table] = t.props.as_slice() else {
