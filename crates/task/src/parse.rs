@@ -717,43 +717,20 @@ fn step_wrist_torso_hold(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -
             }
         })?
         .unwrap_or(BodyHold::DEFAULT_ADMITTANCE);
-    let incline = t
-        .opt("incline", |f, v| {
-            let x = crate::value::number_with(
-                ctx,
-                f,
-                v,
-                Check::Finite,
-                Some("a number in [0, 0.5] (rad)"),
-            )?;
-            if (0.0..=0.5).contains(&x) {
-                Ok(x)
-            } else {
-                Err(ctx.diag(
-                    v.span(),
-                    f,
-                    format!("out of range: {x}"),
-                    Some("a number in [0, 0.5] (rad)".to_owned()),
-                ))
-            }
-        })?
+    let in_range = |key: &str, lo: f64, hi: f64, allowed: &str| {
+        t.opt(key, |f, v| {
+            crate::value::number_with(ctx, f, v, Check::InRange(lo, hi), Some(allowed))
+        })
+    };
+    let incline = in_range("incline", 0.0, 0.5, "a number in [0, 0.5] (rad)")?
         .unwrap_or(BodyHold::DEFAULT_INCLINE);
-    let pa_allowed = "a number in [-0.8, 0.8]: a fraction of the object's half height";
-    let press_above = t
-        .opt("press_above", |f, v| {
-            let x = crate::value::number_with(ctx, f, v, Check::Finite, Some(pa_allowed))?;
-            if (-0.8..=0.8).contains(&x) {
-                Ok(x)
-            } else {
-                Err(ctx.diag(
-                    v.span(),
-                    f,
-                    format!("out of range: {x}"),
-                    Some(pa_allowed.to_owned()),
-                ))
-            }
-        })?
-        .unwrap_or(0.0);
+    let press_above = in_range(
+        "press_above",
+        -0.8,
+        0.8,
+        "a number in [-0.8, 0.8]: a fraction of the object's half height",
+    )?
+    .unwrap_or(0.0);
     Ok(Step::WristTorsoHold(BodyHold {
         press_above,
         object,
@@ -945,17 +922,7 @@ fn duration(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<f64> {
 fn step_hold(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
     let height_allowed = "a number in [0.24, 0.74] (m): the walking policy's base height";
     let height = t.opt("height", |f, v| {
-        let h = crate::value::number_with(ctx, f, v, Check::Finite, Some(height_allowed))?;
-        if (0.24..=0.74).contains(&h) {
-            Ok(h)
-        } else {
-            Err(ctx.diag(
-                v.span(),
-                f,
-                format!("out of range: {h}"),
-                Some(height_allowed.to_owned()),
-            ))
-        }
+        crate::value::number_with(ctx, f, v, Check::InRange(0.24, 0.74), Some(height_allowed))
     })?;
     Ok(Step::Hold {
         height,

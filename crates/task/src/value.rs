@@ -82,6 +82,8 @@ pub(crate) enum Check {
     Unit,
     /// In (0, max].
     PositiveAtMost(f64),
+    /// In [lo, hi].
+    InRange(f64, f64),
 }
 
 impl Check {
@@ -93,6 +95,7 @@ impl Check {
                 Check::NonNegative => x >= 0.0,
                 Check::Unit => (0.0..=1.0).contains(&x),
                 Check::PositiveAtMost(max) => x > 0.0 && x <= max,
+                Check::InRange(lo, hi) => (lo..=hi).contains(&x),
             }
     }
 
@@ -103,6 +106,7 @@ impl Check {
             Check::NonNegative => "a finite number >= 0".to_owned(),
             Check::Unit => "a number in [0, 1]".to_owned(),
             Check::PositiveAtMost(max) => format!("a number in (0, {max}]"),
+            Check::InRange(lo, hi) => format!("a number in [{lo}, {hi}]"),
         }
     }
 }
