@@ -75,31 +75,8 @@ fn a_hold_on_an_object_far_from_the_torso_fails_with_the_reason() {
 
 #[test]
 fn a_wrist_torso_hold_carries_the_box_five_metres_from_the_task_file() {
-    let dir = common::scratch("hold_walk_task");
-    let summary = dir.join("summary.json");
-    let out = common::wbhold(&[
-        "run",
-        "tasks/hold_walk.toml",
-        "--quiet",
-        "--out",
-        dir.join("hold_walk.mcap").to_str().unwrap(),
-        "--summary",
-        summary.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
-    let num = |v: &serde_json::Value| -> Vec<f64> {
-        v.as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect()
-    };
+    let s = common::run_task_cli("hold_walk.toml", "hold_walk_task");
+    let num = common::numbers;
     let pelvis = num(&s["pelvis_end"]);
     let start = num(&s["pelvis_start"]);
     let bx = num(&s["objects"][0]["pos"]);

@@ -46,31 +46,9 @@ fn gripper_place_moves_a_bottle_in_front_of_the_torso() {
 
 #[test]
 fn place_task_runs_from_the_task_file_and_leaves_the_bottle_upright_on_target() {
-    let dir = common::scratch("place_task");
-    let summary = dir.join("summary.json");
-    let out = common::wbhold(&[
-        "run",
-        "tasks/place.toml",
-        "--quiet",
-        "--out",
-        dir.join("place.mcap").to_str().unwrap(),
-        "--summary",
-        summary.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
+    let s = common::run_task_cli("place.toml", "place_task");
     let bottle = &s["objects"][0];
-    let pos: Vec<f64> = bottle["pos"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let pos = common::numbers(&bottle["pos"]);
     // On the table (centre 8 cm above the 0.66 m top) within 3 cm of the target.
     assert!((pos[0] - 0.36).hypot(pos[1] - 0.10) < 0.03, "{pos:?}");
     assert!((pos[2] - 0.74).abs() < 0.01, "{pos:?}");

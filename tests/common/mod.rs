@@ -86,3 +86,35 @@ pub fn drive(
         world.tick(&mut cmd).expect("tick");
     }
 }
+
+/// Runs a shipped task with the `wbhold` CLI (quiet, MCAP and summary in a scratch folder),
+/// asserts it succeeded, and returns its summary.
+pub fn run_task_cli(task: &str, scratch_name: &str) -> serde_json::Value {
+    let dir = scratch(scratch_name);
+    let summary = dir.join("summary.json");
+    let out = wbhold(&[
+        "run",
+        &format!("tasks/{task}"),
+        "--quiet",
+        "--out",
+        dir.join("run.mcap").to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    serde_json::from_str(&std::fs::read_to_string(summary).expect("summary written"))
+        .expect("summary is JSON")
+}
+
+/// A JSON array of numbers.
+pub fn numbers(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .expect("an array")
+        .iter()
+        .map(|x| x.as_f64().expect("a number"))
+        .collect()
+}
