@@ -32,9 +32,6 @@ pub fn arm_joints(side: usize) -> [&'static str; 7] {
 /// Time constant of the press-force low-pass used for checks (s).
 pub const PRESS_FILTER_S: f64 = 0.2;
 
-/// Wrist pitch/yaw bound of a straight-wrist keypoint (rad).
-pub const STRAIGHT_WRIST: f64 = 0.6;
-
 /// Smallest outward shoulder roll the arm IK may use (rad; left positive, right negative):
 /// with less the upper arm presses into the torso.
 pub const SHOULDER_ROLL_CLEARANCE: f64 = -0.02;
@@ -132,9 +129,6 @@ pub struct Keypoint {
     /// Weight of the orientation relative to position (0: position only).
     pub orientation_cost: f64,
     pub duration: f64,
-    /// Keep the wrist pitch and yaw near zero (the hand in line with the forearm), so an
-    /// orientation target orients the forearm itself (body holds).
-    pub straight_wrist: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -187,9 +181,6 @@ pub struct ArmDriver {
     posture: PostureTask,
     damping: DampingTask,
     limit: ConfigurationLimit,
-    /// [`ArmDriver::limit`] with the wrist pitch and yaw kept within ±[`STRAIGHT_WRIST`].
-    limit_straight: ConfigurationLimit,
-    straight: bool,
     motion: Motion,
     q: [f64; 7],
     qd: [f64; 7],
@@ -240,15 +231,8 @@ impl ArmDriver {
         let limit = ConfigurationLimit::new(&cfg)
             .with_range(roll, lo, hi)
             .map_err(err)?;
-        let limit_straight = limit
-            .clone()
-            .with_range(names[5], -STRAIGHT_WRIST, STRAIGHT_WRIST)
-            .and_then(|l| l.with_range(names[6], -STRAIGHT_WRIST, STRAIGHT_WRIST))
-            .map_err(err)?;
         let ik = IkSolver::new(&cfg);
         Ok(ArmDriver {
-            limit_straight,
-            straight: false,
             side,
             map,
             cfg,
@@ -339,11 +323,7 @@ impl ArmDriver {
             .converge(
                 &mut self.cfg,
                 &mut [&mut reach, &mut self.posture, &mut self.damping],
-                &[if self.straight {
-                    &self.limit_straight
-                } else {
-                    &self.limit
-                }],
+                &[&self.limit],
                 &opts,
             )
             .map_err(ik_err)?;
@@ -368,7 +348,6 @@ impl ArmDriver {
         let start = self.reference_pose(sim, upper, kp.frame)?;
         let q0 = self.reference(upper);
         self.posture.set_target(&q0).map_err(ik_err)?;
-        self.straight = kp.straight_wrist;
         let d = (0..3)
             .map(|k| (kp.pose.pos[k] - start.pos[k]).powi(2))
             .sum::<f64>()
@@ -411,7 +390,6 @@ impl ArmDriver {
         self.reference_pose(sim, upper, kp.frame)?;
         let q0 = self.reference(upper);
         self.posture.set_target(&q0).map_err(ik_err)?;
-        self.straight = kp.straight_wrist;
         let (p, o) = self.solve(kp.frame, kp.pose, kp.orientation_cost, 200)?;
         if p > tolerance || o > 0.087 {
             return Err(PlanError::Unreachable {

@@ -425,7 +425,6 @@ pub fn gripper_grasp(world: &mut World, p: &GraspParams) -> Result<Vec<Stage>, S
         let ok = [p.approach, 0.0].iter().try_for_each(|&back| {
             let kp = Keypoint {
                 frame: ArmFrame::Pinch,
-                straight_wrist: false,
                 pose: pose_at(rot, back, 0.0),
                 orientation_cost: 0.3,
                 duration: 1.0,
@@ -453,7 +452,6 @@ pub fn gripper_grasp(world: &mut World, p: &GraspParams) -> Result<Vec<Stage>, S
         Box::new(move |_| {
             Ok(Keypoint {
                 frame: ArmFrame::Pinch,
-                straight_wrist: false,
                 pose,
                 orientation_cost: 0.3,
                 duration,
@@ -514,18 +512,7 @@ pub fn gripper_grasp(world: &mut World, p: &GraspParams) -> Result<Vec<Stage>, S
     stages.push(Stage::Move {
         name: "lift",
         side,
-        keypoint: Box::new(move |w: &World| {
-            let mut pose = at(0.0, 0.0);
-            pose.pos[2] = zg + lift;
-            let _ = w;
-            Ok(Keypoint {
-                frame: ArmFrame::Pinch,
-                straight_wrist: false,
-                pose,
-                orientation_cost: 0.3,
-                duration: 1.0,
-            })
-        }),
+        keypoint: kp(at(0.0, lift), 1.0),
         tolerance: 0.01,
         settle: 0.3,
         stop_when: None,
@@ -561,7 +548,7 @@ pub fn held_check(w: &World, side: usize, body: usize) -> Result<(), String> {
     if f < 0.3 {
         return Err(format!("slipped: a pad reads {f:.2} N"));
     }
-    let pinch = w.sim.site_xpos(w.pinch_sites[side]);
+    let pinch = w.sim.site_xpos(w.zone_site(side, ArmFrame::Pinch));
     let c = w.sim.xpos(body);
     let d = (0..3)
         .map(|k| (pinch[k] - c[k]).powi(2))
@@ -608,17 +595,16 @@ pub fn gripper_place(world: &mut World, p: &PlaceParams) -> Result<Vec<Stage>, S
         name: "above placement",
         side,
         keypoint: Box::new(move |w: &World| {
-            let pinch = w.sim.site_xpos(w.pinch_sites[side]);
+            let pinch = w.sim.site_xpos(w.zone_site(side, ArmFrame::Pinch));
             let c = w.sim.xpos(body);
             let o = [pinch[0] - c[0], pinch[1] - c[1], pinch[2] - c[2]];
             if let Ok(mut g) = off.lock() {
                 *g = o;
             }
-            let rot = w.sim.site_xmat(w.pinch_sites[side]);
+            let rot = w.sim.site_xmat(w.zone_site(side, ArmFrame::Pinch));
 
             Ok(Keypoint {
                 frame: ArmFrame::Pinch,
-                straight_wrist: false,
                 pose: Pose {
                     pos: [target[0] + o[0], target[1] + o[1], target[2] + o[2] + 0.05],
                     rot,
@@ -634,11 +620,10 @@ pub fn gripper_place(world: &mut World, p: &PlaceParams) -> Result<Vec<Stage>, S
     let off = offset.clone();
     let lower_to = move |w: &World, extra: f64| -> Result<Keypoint, String> {
         let o = off.lock().map(|g| *g).unwrap_or([0.0; 3]);
-        let rot = w.sim.site_xmat(w.pinch_sites[side]);
+        let rot = w.sim.site_xmat(w.zone_site(side, ArmFrame::Pinch));
 
         Ok(Keypoint {
             frame: ArmFrame::Pinch,
-            straight_wrist: false,
             pose: Pose {
                 pos: [target[0] + o[0], target[1] + o[1], target[2] + o[2] + extra],
                 rot,
@@ -701,12 +686,11 @@ pub fn gripper_place(world: &mut World, p: &PlaceParams) -> Result<Vec<Stage>, S
         name: "retract",
         side,
         keypoint: Box::new(move |w: &World| {
-            let pinch = w.sim.site_xpos(w.pinch_sites[side]);
-            let rot = w.sim.site_xmat(w.pinch_sites[side]);
+            let pinch = w.sim.site_xpos(w.zone_site(side, ArmFrame::Pinch));
+            let rot = w.sim.site_xmat(w.zone_site(side, ArmFrame::Pinch));
             let yaw = rot[3].atan2(rot[0]);
             Ok(Keypoint {
                 frame: ArmFrame::Pinch,
-                straight_wrist: false,
                 pose: Pose {
                     pos: [
                         pinch[0] - 0.04 * yaw.cos(),
@@ -761,7 +745,7 @@ pub fn place_check(w: &World, body: usize, target: [f64; 3], tol: f64) -> Result
     }
     for side in 0..2 {
         if w.control.grippers.min_pad_force(&w.sim, side) > 0.3
-            && (w.sim.site_xpos(w.pinch_sites[side])[0] - c[0]).abs() < 0.05
+            && (w.sim.site_xpos(w.zone_site(side, ArmFrame::Pinch))[0] - c[0]).abs() < 0.05
         {
             return Err("not released: the gripper still touches it".into());
         }
@@ -894,7 +878,6 @@ pub fn wrist_torso_hold(world: &mut World, p: &HoldParams) -> Result<Vec<Stage>,
         Box::new(move |_| {
             Ok(Keypoint {
                 frame: ArmFrame::Wrist,
-                straight_wrist: false,
                 pose,
                 orientation_cost: 0.3,
                 duration,
@@ -951,7 +934,6 @@ pub fn wrist_torso_hold(world: &mut World, p: &HoldParams) -> Result<Vec<Stage>,
             };
             Ok(Keypoint {
                 frame: ArmFrame::Wrist,
-                straight_wrist: false,
                 pose,
                 orientation_cost: 0.3,
                 duration: (travel / 0.03).max(0.5),

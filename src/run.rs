@@ -94,8 +94,6 @@ pub struct World {
     pub object_specs: Vec<wbhold_task::ObjectSpec>,
     /// Shoulder (pitch link) body of each arm.
     pub shoulders: [usize; 2],
-    /// Pinch-point site of each gripper.
-    pub pinch_sites: [usize; 2],
     /// Wrist force sensor (sensordata address) and its site, per side.
     wrist_force: [(usize, usize); 2],
     /// Touch zones of each arm frame (sensordata address, site), per side, in
@@ -176,7 +174,6 @@ impl World {
             sim.body_id("left_shoulder_pitch_link")?,
             sim.body_id("right_shoulder_pitch_link")?,
         ];
-        let pinch_sites = [sim.site_id("left_pinch")?, sim.site_id("right_pinch")?];
         let wrist_force = [
             (
                 sim.sensor("left_wrist_force")?.adr,
@@ -214,7 +211,6 @@ impl World {
             zones,
             object_specs: task.objects.clone(),
             shoulders,
-            pinch_sites,
             wrist_force,
             sim,
             control,

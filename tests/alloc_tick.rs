@@ -66,7 +66,6 @@ fn the_tick_allocates_nothing_with_moves_grips_and_presses() {
         },
         orientation_cost: 0.3,
         duration: 0.5,
-        straight_wrist: false,
     };
     {
         let World {
