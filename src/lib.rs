@@ -2,7 +2,9 @@
 //! The command line lives in `main.rs`; everything it does is here so tests can call it.
 pub mod arm;
 pub mod exp_grasp;
+
 pub mod experiments;
+pub mod holds;
 pub mod ik_cmd;
 pub mod manip;
 pub mod primitive;

@@ -298,6 +298,15 @@ impl ArmDriver {
         matches!(self.motion, Motion::Press { .. })
     }
 
+    /// The force a running press settles at: the command plus the admittance's spring, F_cmd +
+    /// K·x (x < 0 pressed in), so K > 0 settles below the command.
+    pub fn press_equilibrium(&self) -> Option<f64> {
+        match &self.motion {
+            Motion::Press { adm, .. } => Some(adm.params.force + adm.params.k * adm.x),
+            _ => None,
+        }
+    }
+
     /// Solves IK from the configuration's current joints to `target` for frame `f`.
     fn solve(
         &mut self,

@@ -283,7 +283,12 @@ fn check_stage(
             ..
         } => {
             let f = world.arms[*side].press_force_filtered;
-            if (f - params.force).abs() <= (0.15 * params.force).max(1.0) {
+            // Settled: at the admittance's equilibrium (the command for K = 0), pressing with
+            // at least half the command.
+            let target = world.arms[*side]
+                .press_equilibrium()
+                .unwrap_or(params.force);
+            if (f - target).abs() <= (0.15 * params.force).max(1.0) && f >= 0.5 * params.force {
                 let s = since.get_or_insert(t);
                 if t - *s >= 0.3 {
                     return Progress::Done;
@@ -813,7 +818,7 @@ fn half_extent_along(shape: &Shape, yaw: f64, d: [f64; 2]) -> f64 {
 }
 
 /// Yaw of a body's orientation.
-fn body_yaw(q: [f64; 4]) -> f64 {
+pub fn body_yaw(q: [f64; 4]) -> f64 {
     (2.0 * (q[0] * q[3] + q[1] * q[2])).atan2(1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
 }
 
@@ -837,6 +842,9 @@ pub fn torso_front(w: &World, side: usize) -> ([f64; 3], [f64; 3]) {
     let n = [nx[0] / n, nx[1] / n, 0.0];
     ([c[0] + n[0] * h[0], c[1] + n[1] * h[0], c[2]], n)
 }
+
+/// Extra outward shoulder roll (rad) of the other arm during a wrist–torso hold.
+pub const OTHER_ARM_ASIDE: f64 = 0.35;
 
 /// Stages of `wrist_torso_hold` (paper Fig. 4c). The object stands on a support close in
 /// front of the torso's half on the holding side (placed there by `gripper_place` or by the
@@ -884,11 +892,39 @@ pub fn wrist_torso_hold(world: &mut World, p: &HoldParams) -> Result<Vec<Stage>,
             })
         })
     };
+    // Over the object first: a straight line from the arm's rest pose to the front of the
+    // object would sweep the forearm through it.
+    let over = c[2] + obj.shape.half_height() + 0.05 - zp;
     let mut stages = vec![
+        // The forearm comes across the body: the other arm's gripper makes room, unless it
+        // holds something.
+        Stage::Action(
+            "other arm aside",
+            Box::new(move |w: &mut World| {
+                let other = 1 - side;
+                if w.arms[other].pressing() || w.control.grippers.min_pad_force(&w.sim, other) > 0.3
+                {
+                    return Ok(());
+                }
+                let mut q = w.arms[other].reference(&w.control.upper);
+                q[1] += -sign * OTHER_ARM_ASIDE;
+                let t = w.sim.time();
+                w.arms[other].move_joints(&w.control.upper, &q, 0.8, t);
+                Ok(())
+            }),
+        ),
+        Stage::Move {
+            name: "over the object",
+            side,
+            keypoint: kp(wrist_at(wrist_off + p.clearance + 0.06, over), 1.2),
+            tolerance: 0.015,
+            settle: 0.0,
+            stop_when: None,
+        },
         Stage::Move {
             name: "clear of the object",
             side,
-            keypoint: kp(wrist_at(wrist_off + p.clearance + 0.06, 0.05), 1.5),
+            keypoint: kp(wrist_at(wrist_off + p.clearance + 0.06, 0.05), 0.8),
             tolerance: 0.01,
             settle: 0.0,
             stop_when: None,

@@ -225,6 +225,14 @@ impl World {
 
     /// Vertical load on a wrist's force sensor (N): what the gripper and its contents weigh on
     /// the arm.
+    /// Body id of a task object.
+    pub fn object_body(&self, name: &str) -> Option<usize> {
+        self.objects
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, b)| *b)
+    }
+
     pub fn wrist_load(&self, side: usize) -> f64 {
         let (adr, site) = self.wrist_force[side.min(1)];
         let f = &self.sim.sensordata()[adr..adr + 3];

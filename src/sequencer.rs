@@ -1,9 +1,10 @@
 //! The task sequencer: runs `[[steps]]` in order, one at a time, each a small stage machine that
 //! starts, is checked before every tick, and ends done or failed with a reason.
+use crate::holds::{HoldKind, Holds};
 use crate::primitive::{self, GraspParams, PlaceParams, Primitive, Progress};
 use crate::run::{RunError, World};
 use crate::summary::StepResult;
-use wbhold_log::{Event, Level, McapLogger};
+use wbhold_log::{Event, EventSink, Level};
 use wbhold_task::{GripperGrasp, PolicyName, Step, TargetFrame, WalkUntil};
 
 fn grasp_params(g: &GripperGrasp) -> GraspParams {
@@ -11,6 +12,19 @@ fn grasp_params(g: &GripperGrasp) -> GraspParams {
     p.grip_force = g.grip_force;
     p.pre_pre_grasp = g.pre_pre_grasp;
     p
+}
+
+/// Heading hold of straight walks: yaw-rate command per radian of heading error (1/s), its
+/// bound (rad/s) and how often it is updated (s; the policy runs at 50 Hz).
+pub const HEADING_GAIN: f64 = 1.5;
+pub const MAX_STEER: f64 = 0.4;
+pub const STEER_PERIOD_S: f64 = 0.02;
+
+/// An angle in (−π, π].
+pub fn wrap_angle(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    let r = a.rem_euclid(t);
+    if r > std::f64::consts::PI { r - t } else { r }
 }
 
 /// Where the sequence stands after an update.
@@ -27,6 +41,10 @@ struct Active {
     index: usize,
     start_time: f64,
     start_xy: [f64; 2],
+    /// Pelvis yaw at the start (rad): the heading a straight walk holds.
+    heading: f64,
+    /// When the heading correction was last sent (s).
+    steered_at: f64,
     /// The stage machine of a primitive step.
     primitive: Option<Primitive>,
 }
@@ -37,6 +55,8 @@ pub struct Sequencer {
     next: usize,
     active: Option<Active>,
     pub results: Vec<StepResult>,
+    /// The objects held now (holds persist across steps).
+    pub holds: Holds,
 }
 
 impl Sequencer {
@@ -46,6 +66,7 @@ impl Sequencer {
             next: 0,
             active: None,
             results: Vec::with_capacity(steps.len()),
+            holds: Holds::new(),
         }
     }
 
@@ -58,7 +79,7 @@ impl Sequencer {
     pub fn update(
         &mut self,
         world: &mut World,
-        log: &mut McapLogger,
+        log: &mut dyn EventSink,
     ) -> Result<SeqState, RunError> {
         loop {
             if self.active.is_none() {
@@ -71,9 +92,14 @@ impl Sequencer {
                 }
                 continue;
             }
+            if let Some(why) = self.check_holds(world, log)? {
+                self.end(world, log, false, why)?;
+                return Ok(SeqState::Failed);
+            }
             match self.check(world) {
                 None => return Ok(SeqState::Running),
                 Some(Ok(())) => {
+                    self.register_holds(world, log)?;
                     self.end(world, log, true, String::new())?;
                 }
                 Some(Err(why)) => {
@@ -84,11 +110,75 @@ impl Sequencer {
         }
     }
 
+    /// A hold other than the running step's object broke: the reason the step fails.
+    fn check_holds(
+        &mut self,
+        world: &World,
+        log: &mut dyn EventSink,
+    ) -> Result<Option<String>, RunError> {
+        if self.holds.is_empty() {
+            return Ok(None);
+        }
+        let busy = self
+            .active
+            .as_ref()
+            .and_then(|a| self.steps[a.index].object());
+        let Some(b) = self.holds.check(world, busy) else {
+            return Ok(None);
+        };
+        let why = format!("dropped: {} broke: {}", b.held.describe(), b.why);
+        log.event(Event {
+            time: world.sim.time(),
+            level: Level::Error,
+            name: "hold_broken".into(),
+            message: why.clone(),
+        })?;
+        Ok(Some(why))
+    }
+
+    /// After a step succeeded: the holds it began or ended.
+    fn register_holds(&mut self, world: &World, log: &mut dyn EventSink) -> Result<(), RunError> {
+        let Some(a) = self.active.as_ref() else {
+            return Ok(());
+        };
+        let (object, side, kind) = match &self.steps[a.index] {
+            Step::GripperGrasp(g) => (&g.object, g.arm.index(), Some(HoldKind::Gripper)),
+            Step::WristTorsoHold(h) => (&h.object, h.arm.index(), Some(HoldKind::WristTorso)),
+            Step::GripperPlace(p) => (&p.grasp.object, p.grasp.arm.index(), None),
+            Step::Hold { .. } | Step::Stand { .. } | Step::Walk(_) => return Ok(()),
+        };
+        let time = world.sim.time();
+        let Some(kind) = kind else {
+            if let Some(h) = self.holds.remove(object) {
+                log.event(Event {
+                    time,
+                    level: Level::Info,
+                    name: "hold_end".into(),
+                    message: format!("{} ended: released", h.describe()),
+                })?;
+            }
+            return Ok(());
+        };
+        let Some(body) = world.object_body(object) else {
+            return Ok(());
+        };
+        self.holds.add(object, body, side, kind, time);
+        if let Some(h) = self.holds.get(object) {
+            log.event(Event {
+                time,
+                level: Level::Info,
+                name: "hold_start".into(),
+                message: format!("{} began", h.describe()),
+            })?;
+        }
+        Ok(())
+    }
+
     /// Ends the running step as failed (e.g. the robot fell, the run was stopped).
     pub fn abort(
         &mut self,
         world: &World,
-        log: &mut McapLogger,
+        log: &mut dyn EventSink,
         why: &str,
     ) -> Result<(), RunError> {
         if self.active.is_some() {
@@ -98,7 +188,7 @@ impl Sequencer {
     }
 
     /// Ends the running step successfully where the run was cut short on purpose (`--duration`).
-    pub fn cut(&mut self, world: &World, log: &mut McapLogger) -> Result<(), RunError> {
+    pub fn cut(&mut self, world: &World, log: &mut dyn EventSink) -> Result<(), RunError> {
         if self.active.is_some() {
             self.end(world, log, true, "cut by --duration".into())?;
         }
@@ -110,7 +200,7 @@ impl Sequencer {
     fn start(
         &mut self,
         world: &mut World,
-        log: &mut McapLogger,
+        log: &mut dyn EventSink,
     ) -> Result<Result<(), String>, RunError> {
         let index = self.next;
         self.next += 1;
@@ -185,6 +275,8 @@ impl Sequencer {
             index,
             start_time: time,
             start_xy: [p[0], p[1]],
+            heading: primitive::body_yaw(world.sim.xquat(world.pelvis)),
+            steered_at: time,
             primitive,
         });
         Ok(Ok(()))
@@ -201,6 +293,8 @@ impl Sequencer {
             index,
             start_time: time,
             start_xy: [p[0], p[1]],
+            heading: 0.0,
+            steered_at: time,
             primitive: None,
         });
         Ok(Err(why))
@@ -221,6 +315,17 @@ impl Sequencer {
                 let walked = (p[0] - a.start_xy[0]).hypot(p[1] - a.start_xy[1]);
                 let expected = self.steps[a.index].expected_duration();
                 let timeout = w.timeout.unwrap_or(2.0 * expected + 5.0);
+                if w.yaw_rate == 0.0 && world.sim.time() - a.steered_at >= STEER_PERIOD_S {
+                    // A straight walk holds its heading (a held object's weight makes the
+                    // policy curve).
+                    a.steered_at = world.sim.time();
+                    let yaw = primitive::body_yaw(world.sim.xquat(world.pelvis));
+                    let err = wrap_angle(a.heading - yaw);
+                    let rate = (HEADING_GAIN * err).clamp(-MAX_STEER, MAX_STEER);
+                    if let Err(e) = world.set_walk_command(w.policy, w.vx, w.vy, rate) {
+                        return Some(Err(format!("steering: {e}")));
+                    }
+                }
                 match w.until {
                     WalkUntil::Duration(d) if elapsed + half_tick >= d => Some(Ok(())),
                     WalkUntil::Distance(d) if walked >= d => Some(Ok(())),
@@ -244,7 +349,7 @@ impl Sequencer {
     fn end(
         &mut self,
         world: &World,
-        log: &mut McapLogger,
+        log: &mut dyn EventSink,
         ok: bool,
         message: String,
     ) -> Result<(), RunError> {

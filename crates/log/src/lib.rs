@@ -151,6 +151,24 @@ pub struct Event {
     pub message: String,
 }
 
+/// Where events go: the MCAP log, or (experiments, tests) a list in memory.
+pub trait EventSink {
+    fn event(&mut self, ev: Event) -> Result<(), LogError>;
+}
+
+impl EventSink for McapLogger {
+    fn event(&mut self, ev: Event) -> Result<(), LogError> {
+        McapLogger::event(self, ev)
+    }
+}
+
+impl EventSink for Vec<Event> {
+    fn event(&mut self, ev: Event) -> Result<(), LogError> {
+        self.push(ev);
+        Ok(())
+    }
+}
+
 /// What a finished log contains.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct LogStats {

@@ -442,6 +442,16 @@ impl Step {
         }
     }
 
+    /// The object the step works on, if any.
+    pub fn object(&self) -> Option<&str> {
+        match self {
+            Step::GripperGrasp(g) => Some(&g.object),
+            Step::GripperPlace(p) => Some(&p.grasp.object),
+            Step::WristTorsoHold(h) => Some(&h.object),
+            Step::Hold { .. } | Step::Stand { .. } | Step::Walk(_) => None,
+        }
+    }
+
     /// Expected duration (s): the fixed duration, or distance over commanded speed.
     pub fn expected_duration(&self) -> f64 {
         match self {
