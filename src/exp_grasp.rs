@@ -11,8 +11,7 @@
 use crate::primitive::{self, GraspParams, PlaceParams, Primitive, Progress, Strategy};
 use crate::report::{PlotSpec, Report, md_table};
 use crate::run::{RunError, World};
-use crate::shard::{Shard, check_coverage};
-use rayon::prelude::*;
+use crate::shard::{Shard, check_coverage, reason_suffix, run_jobs};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -242,7 +241,7 @@ pub fn reason_class(reason: &str) -> &'static str {
         .unwrap_or("other")
 }
 
-fn fnv1a(bytes: &[u8]) -> u64 {
+pub fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
         (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
     })
@@ -546,48 +545,32 @@ pub fn grasp_place(
         .collect();
     let report = Report::create(out)?;
     let assets = Assets::locate()?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.threads.max(1))
-        .build()
-        .map_err(|e| RunError::Io(format!("thread pool: {e}")))?;
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let n = mine.len();
-    let results: Vec<Result<TrialRecord, RunError>> = pool.install(|| {
-        mine.par_iter()
-            .map(|job| {
-                let r = run_trial(&assets, task, &setup, opts.seed, job);
-                let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                match &r {
-                    Ok(t) => eprintln!(
-                        "[{k}/{n}] {} {} g trial {}: grasp {}, place {}{}",
-                        t.strategy,
-                        t.weight_g,
-                        t.trial,
-                        ok_word(t.grasp_ok),
-                        ok_word(t.place_ok),
-                        t.reason
-                            .as_ref()
-                            .map(|r| format!(" — {r}"))
-                            .unwrap_or_default()
-                    ),
-                    Err(e) => eprintln!("[{k}/{n}] job {}: error: {e}", job.index),
-                }
-                r
-            })
-            .collect()
-    });
-    let mut trials = Vec::with_capacity(n);
-    for (job, r) in mine.iter().zip(results) {
-        trials.push(r.map_err(|e| {
-            RunError::Io(format!(
-                "grasp-place job {} ({} {} g trial {}): {e}",
+    let trials = run_jobs(
+        &mine,
+        opts.threads,
+        |job| run_trial(&assets, task, &setup, opts.seed, job),
+        |t: &TrialRecord| {
+            format!(
+                "{} {} g trial {}: grasp {}, place {}{}",
+                t.strategy,
+                t.weight_g,
+                t.trial,
+                ok_word(t.grasp_ok),
+                ok_word(t.place_ok),
+                reason_suffix(&t.reason)
+            )
+        },
+        |job| {
+            format!(
+                "grasp-place job {} ({} {} g trial {})",
                 job.index,
                 job.strategy.as_str(),
                 job.weight_g,
                 job.trial
-            ))
-        })?);
-    }
+            )
+        },
+    )
+    .map_err(RunError::Io)?;
     let complete = trials.len() == all.len();
     let res = GraspPlaceResults {
         experiment: EXPERIMENT.into(),
@@ -752,7 +735,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<GraspPlaceResults, RunError
 }
 
 /// A CSV field, quoted if needed.
-fn csv_field(s: &str) -> String {
+pub fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {

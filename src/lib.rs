@@ -2,6 +2,7 @@
 //! The command line lives in `main.rs`; everything it does is here so tests can call it.
 pub mod arm;
 pub mod exp_grasp;
+pub mod exp_hold;
 
 pub mod experiments;
 pub mod holds;

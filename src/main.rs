@@ -76,6 +76,8 @@ enum Experiment {
     Circle(ArmArgs),
     /// Table III: grasp and place a bottle of several weights, force vs position strategy.
     GraspPlace(GraspPlaceArgs),
+    /// Table IV and Fig. 7: hold an object with a body hold and walk until it drops or a cap.
+    HoldWalk(HoldWalkArgs),
     /// Table II: velocity tracking at vx = 1 m/s under loads at the pinch points.
     Velocity {
         #[arg(long)]
@@ -144,6 +146,46 @@ struct GraspPlaceArgs {
 }
 
 #[derive(clap::Args, Debug)]
+struct HoldWalkArgs {
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Holds, comma-separated: wrist_torso, under_arm.
+    #[arg(long, value_delimiter = ',', default_value = "wrist_torso")]
+    hold: Vec<String>,
+    /// Object weights (g), comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "250,500,750,1000")]
+    weights: Vec<u32>,
+    /// Strategies, comma-separated: force, position.
+    #[arg(long, value_delimiter = ',', default_value = "force,position")]
+    strategy: Vec<String>,
+    /// Trials per cell (the object's start is jittered per trial).
+    #[arg(long, default_value_t = 1)]
+    trials: usize,
+    /// Walking distance cap (m).
+    #[arg(long, default_value_t = 50.0)]
+    distance: f64,
+    /// Press force of the force strategy (N; default: the task's).
+    #[arg(long)]
+    force: Option<f64>,
+    /// Seed of the start-pose jitter.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Weight (g) whose first trial Fig. 7 shows (default 500 if measured).
+    #[arg(long)]
+    fig7_weight: Option<u32>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Run only shard K of N (1-based): the jobs with index i % N == K-1.
+    #[arg(long)]
+    shard: Option<String>,
+    /// Task file with the scene, the hold step and a walk after it.
+    #[arg(long, default_value = "tasks/hold_walk.toml")]
+    task: PathBuf,
+}
+
+#[derive(clap::Args, Debug)]
 struct ArmArgs {
     /// Output folder.
     #[arg(long)]
@@ -183,6 +225,31 @@ fn arm_options(a: &ArmArgs) -> Result<wbhold::experiments::ArmExperiment> {
         o.threads = t.max(1);
     }
     Ok(o)
+}
+
+fn parse_strategies(names: &[String]) -> Result<Vec<wbhold::primitive::Strategy>> {
+    names
+        .iter()
+        .map(|s| {
+            wbhold::exp_grasp::parse_strategy(s)
+                .with_context(|| format!("unknown strategy `{s}`; allowed: force, position"))
+        })
+        .collect()
+}
+
+fn parse_shard(s: Option<&str>) -> Result<Option<wbhold::shard::Shard>> {
+    s.map(wbhold::shard::Shard::parse)
+        .transpose()
+        .map_err(anyhow::Error::msg)
+}
+
+/// `--threads`, or every core.
+fn threads_or_all(t: Option<usize>) -> usize {
+    t.map(|t| t.max(1)).unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    })
 }
 
 /// A MIN,MAX pair.
@@ -299,11 +366,7 @@ fn real_main() -> Result<bool> {
                 bail!("--loads must be numbers >= 0 kg, got {bad}");
             }
             let parsed = wbhold_task::parse_task_file(&task)?;
-            let threads = threads.unwrap_or_else(|| {
-                std::thread::available_parallelism()
-                    .map(|n| n.get())
-                    .unwrap_or(1)
-            });
+            let threads = threads_or_all(threads);
             wbhold::experiments::velocity(&parsed, policy, upper, &loads, threads, &out)?;
             print_report("velocity", &out);
             Ok(true)
@@ -327,21 +390,8 @@ fn real_main() -> Result<bool> {
         Command::Experiment {
             which: Experiment::GraspPlace(a),
         } => {
-            let strategies = a
-                .strategy
-                .iter()
-                .map(|s| {
-                    wbhold::exp_grasp::parse_strategy(s).with_context(|| {
-                        format!("unknown strategy `{s}`; allowed: force, position")
-                    })
-                })
-                .collect::<Result<_>>()?;
-            let shard = a
-                .shard
-                .as_deref()
-                .map(wbhold::shard::Shard::parse)
-                .transpose()
-                .map_err(anyhow::Error::msg)?;
+            let strategies = parse_strategies(&a.strategy)?;
+            let shard = parse_shard(a.shard.as_deref())?;
             let task = wbhold_task::parse_task_file(&a.task)?;
             let opts = wbhold::exp_grasp::GraspPlaceOptions {
                 trials: a.trials,
@@ -350,11 +400,7 @@ fn real_main() -> Result<bool> {
                 seed: a.seed,
                 pose_x: range2("--pose-x", &a.pose_x)?,
                 pose_y: range2("--pose-y", &a.pose_y)?,
-                threads: a.threads.map(|t| t.max(1)).unwrap_or_else(|| {
-                    std::thread::available_parallelism()
-                        .map(|n| n.get())
-                        .unwrap_or(1)
-                }),
+                threads: threads_or_all(a.threads),
                 shard,
             };
             let wall = std::time::Instant::now();
@@ -367,10 +413,63 @@ fn real_main() -> Result<bool> {
             );
             Ok(true)
         }
+        Command::Experiment {
+            which: Experiment::HoldWalk(a),
+        } => {
+            let strategies = parse_strategies(&a.strategy)?;
+            let holds = a
+                .hold
+                .iter()
+                .map(|h| {
+                    wbhold::exp_hold::parse_hold(h).with_context(|| {
+                        format!("unknown hold `{h}`; allowed: wrist_torso, under_arm")
+                    })
+                })
+                .collect::<Result<_>>()?;
+            let shard = parse_shard(a.shard.as_deref())?;
+            let task = wbhold_task::parse_task_file(&a.task)?;
+            let opts = wbhold::exp_hold::HoldWalkOptions {
+                holds,
+                weights_g: a.weights,
+                strategies,
+                trials: a.trials,
+                distance_m: a.distance,
+                force: a.force,
+                seed: a.seed,
+                threads: threads_or_all(a.threads),
+                shard,
+                fig7_weight_g: a.fig7_weight,
+            };
+            let wall = std::time::Instant::now();
+            let name = a.task.display().to_string();
+            let res = wbhold::exp_hold::hold_walk(&task, &name, &opts, &a.out)?;
+            print_report("hold-walk", &a.out);
+            println!(
+                "hold-walk: {} trials in {:.0} s wall",
+                res.trials.len(),
+                wall.elapsed().as_secs_f64()
+            );
+            Ok(true)
+        }
         Command::Report {
             which: ReportCmd::Merge { dirs, out },
         } => {
-            wbhold::exp_grasp::merge(&dirs, &out)?;
+            // Each shard names its experiment.
+            let first = dirs.first().map(|d| d.join("results.json"));
+            let kind = first
+                .as_ref()
+                .and_then(|p| std::fs::read_to_string(p).ok())
+                .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+                .and_then(|v| {
+                    v.get("experiment")
+                        .and_then(|e| e.as_str())
+                        .map(String::from)
+                });
+            if kind.as_deref() == Some(wbhold::exp_hold::EXPERIMENT) {
+                wbhold::exp_hold::merge(&dirs, &out)?;
+            } else {
+                wbhold::exp_grasp::merge(&dirs, &out)?;
+            }
             print_report("merge", &out);
             Ok(true)
         }

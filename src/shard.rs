@@ -35,6 +35,55 @@ impl std::fmt::Display for Shard {
     }
 }
 
+/// Runs `jobs` on a pool of `threads` workers (results in job order), printing one progress
+/// line per finished job (`line` describes a result). The first failed job is the error,
+/// prefixed by `name(job)`.
+pub fn run_jobs<J, T, E>(
+    jobs: &[J],
+    threads: usize,
+    run: impl Fn(&J) -> Result<T, E> + Sync,
+    line: impl Fn(&T) -> String + Sync,
+    name: impl Fn(&J) -> String + Sync,
+) -> Result<Vec<T>, String>
+where
+    J: Sync,
+    T: Send,
+    E: std::fmt::Display + Send,
+{
+    use rayon::prelude::*;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .map_err(|e| format!("thread pool: {e}"))?;
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let n = jobs.len();
+    let results: Vec<Result<T, E>> = pool.install(|| {
+        jobs.par_iter()
+            .map(|job| {
+                let r = run(job);
+                let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                match &r {
+                    Ok(t) => eprintln!("[{k}/{n}] {}", line(t)),
+                    Err(e) => eprintln!("[{k}/{n}] {}: error: {e}", name(job)),
+                }
+                r
+            })
+            .collect()
+    });
+    jobs.iter()
+        .zip(results)
+        .map(|(job, r)| r.map_err(|e| format!("{}: {e}", name(job))))
+        .collect()
+}
+
+/// The reason suffix of a progress line.
+pub fn reason_suffix(reason: &Option<String>) -> String {
+    reason
+        .as_ref()
+        .map(|r| format!(" — {r}"))
+        .unwrap_or_default()
+}
+
 /// Checks that the jobs found in several sources (`(source, job index)`) are exactly
 /// `0..total`, each once. The error names a duplicate (and both of its sources), or the
 /// missing jobs, with `describe` giving a job's meaning.

@@ -1,0 +1,129 @@
+//! `experiment hold-walk` (Table IV, Fig. 7) on a short sweep: the physical outcome of both
+//! strategies, Fig. 7's data, sharding + merging (physics; run in release).
+mod common;
+use std::sync::OnceLock;
+use wbhold::exp_hold::{HoldWalkOptions, HoldWalkResults, hold_walk, merge};
+use wbhold::primitive::Strategy;
+use wbhold::shard::Shard;
+
+/// The distance cap of the short sweep (m).
+const CAP: f64 = 3.0;
+
+/// 500 g, force and position, walking at most 3 m: whole (2 threads) and as 2 shards, merged.
+struct Sweep {
+    whole: HoldWalkResults,
+    whole_dir: std::path::PathBuf,
+    merged: HoldWalkResults,
+}
+
+fn sweep() -> &'static Sweep {
+    static SWEEP: OnceLock<Sweep> = OnceLock::new();
+    SWEEP.get_or_init(|| {
+        let task = common::load_task("hold_walk.toml");
+        let opts = HoldWalkOptions {
+            weights_g: vec![500],
+            strategies: vec![Strategy::Force, Strategy::Position],
+            distance_m: CAP,
+            threads: 2,
+            ..HoldWalkOptions::default()
+        };
+        let whole_dir = common::scratch("hw_whole");
+        let whole = hold_walk(&task, "hold_walk.toml", &opts, &whole_dir).expect("whole run");
+        let shard_dirs = [1, 2].map(|k| {
+            let dir = common::scratch(&format!("hw_shard{k}"));
+            let part = hold_walk(
+                &task,
+                "hold_walk.toml",
+                &HoldWalkOptions {
+                    threads: 1,
+                    shard: Some(Shard { k, n: 2 }),
+                    ..opts.clone()
+                },
+                &dir,
+            )
+            .expect("shard run");
+            assert!(!part.complete);
+            assert_eq!(part.trials.len(), 1);
+            dir
+        });
+        let merged = merge(&shard_dirs, &common::scratch("hw_merged")).expect("merge");
+        Sweep {
+            whole,
+            whole_dir,
+            merged,
+        }
+    })
+}
+
+fn row<'a>(res: &'a HoldWalkResults, strategy: &str) -> &'a wbhold::exp_hold::Row {
+    res.rows
+        .iter()
+        .find(|r| r.strategy == strategy)
+        .expect("row of the strategy")
+}
+
+#[test]
+fn force_control_carries_the_box_to_the_cap_and_position_control_loses_it() {
+    let s = sweep();
+    let force = row(&s.whole, "force");
+    assert!(force.capped, "{force:?}");
+    assert!(force.distance_m >= CAP, "{force:?}");
+    let position = row(&s.whole, "position");
+    assert!(!position.capped, "{position:?}");
+    assert!(position.distance_m < 0.5, "{position:?}");
+    let t = s
+        .whole
+        .trials
+        .iter()
+        .find(|t| t.strategy == "position")
+        .expect("position trial");
+    let reason = t.reason.as_deref().unwrap_or("");
+    assert!(
+        reason.contains("dropped") && reason.contains("`box`"),
+        "{reason}"
+    );
+}
+
+#[test]
+fn the_force_strategy_regulates_the_wrist_force_near_its_command_while_walking() {
+    let s = sweep();
+    let t = s
+        .whole
+        .trials
+        .iter()
+        .find(|t| t.strategy == "force")
+        .expect("force trial");
+    // tasks/hold_walk.toml: 20 N commanded with K = 200 N/m, so the press settles at the
+    // admittance's equilibrium F + K·x below it (≈ 11 N); it must stay pressing while walking.
+    let commanded = 20.0;
+    let mean = t.walk_force_mean_n.expect("walked");
+    assert!(
+        (0.4 * commanded..=1.1 * commanded).contains(&mean),
+        "mean wrist force while walking {mean:.2} N for {commanded} N"
+    );
+    let walk_t = t.walk_start_s.expect("walked");
+    let weakest = t
+        .series
+        .iter()
+        .filter(|p| p[0] > walk_t)
+        .map(|p| p[1])
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        weakest > 0.25 * commanded,
+        "the low-passed wrist force fell to {weakest:.2} N while walking"
+    );
+    // Fig. 7's data and plot.
+    let csv = std::fs::read_to_string(s.whole_dir.join("fig7.csv")).expect("fig7.csv");
+    assert!(csv.lines().count() > 100);
+    assert!(csv.contains(",force") && csv.contains(",position"));
+    let png = std::fs::metadata(s.whole_dir.join("fig7.png")).expect("fig7.png");
+    assert!(png.len() > 1000);
+}
+
+#[test]
+fn shards_merge_to_the_whole_result() {
+    let s = sweep();
+    assert!(s.merged.complete);
+    assert_eq!(s.merged.rows, s.whole.rows);
+    assert_eq!(s.merged.trials, s.whole.trials);
+}
