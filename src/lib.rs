@@ -1,6 +1,7 @@
 //! The `wbhold` application: running tasks (the simulation loop, logging, summary).
 //! The command line lives in `main.rs`; everything it does is here so tests can call it.
 pub mod arm;
+pub mod criteria;
 pub mod exp_grasp;
 pub mod exp_hold;
 
@@ -11,6 +12,7 @@ pub mod manip;
 pub mod primitive;
 pub mod report;
 pub mod run;
+pub mod seeds;
 pub mod sequencer;
 pub mod shard;
 pub mod summary;

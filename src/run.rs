@@ -631,6 +631,22 @@ pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError>
         let _ = logger.finish();
         return Err(e);
     }
+    let criteria = crate::criteria::evaluate(&world, task, &seq.holds);
+    for c in &criteria {
+        logger.event(Event {
+            time,
+            level: if c.ok { Level::Info } else { Level::Error },
+            name: "criterion".into(),
+            message: format!(
+                "success criterion {} `{}` {}: {}",
+                c.kind,
+                c.object,
+                if c.ok { "met" } else { "NOT met" },
+                c.detail
+            ),
+        })?;
+    }
+    let criteria_ok = criteria.iter().all(|c| c.ok);
     let ok = reason == StopReason::Completed;
     if !ok {
         logger.event(Event {
@@ -663,9 +679,11 @@ pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError>
         wall_time_s: wall_s,
         real_time_factor: if wall_s > 0.0 { time / wall_s } else { 0.0 },
         fell,
-        success: ok && !fell,
+        success: ok && !fell && criteria_ok,
         stop_reason: reason.label(),
         steps: seq.results,
+        criteria,
+        held: seq.holds.list().to_vec(),
         objects,
         pelvis_start: pelvis0,
         pelvis_end: world.sim.xpos(world.pelvis),

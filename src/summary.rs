@@ -51,6 +51,10 @@ pub struct Summary {
     /// `completed`, `fell`, `interrupted` or `unstable: <why>`.
     pub stop_reason: String,
     pub steps: Vec<StepResult>,
+    /// The task's `[[success]]` criteria on the final state (all must hold for `success`).
+    pub criteria: Vec<crate::criteria::CriterionResult>,
+    /// Objects the robot holds at the end.
+    pub held: Vec<crate::holds::Held>,
     pub objects: Vec<ObjectPose>,
     pub pelvis_start: [f64; 3],
     pub pelvis_end: [f64; 3],
@@ -100,6 +104,16 @@ impl Summary {
                 "  [{mark}] step {} {:<10} {:.2} → {} s {}\n",
                 st.index, st.kind, st.start_s, end, st.message
             );
+        }
+        for c in &self.criteria {
+            let mark = if c.ok { "ok " } else { "ERR" };
+            s += &format!(
+                "  [{mark}] success: {} `{}` — {}\n",
+                c.kind, c.object, c.detail
+            );
+        }
+        for h in &self.held {
+            s += &format!("  holding {}\n", h.describe());
         }
         for o in &self.objects {
             s += &format!(

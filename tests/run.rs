@@ -77,6 +77,17 @@ fn read_mcap(path: &std::path::Path) -> BTreeMap<String, Vec<u64>> {
     topics
 }
 
+/// The raw payloads of `/events` (foxglove.Log protobuf; its strings are plain UTF-8 inside).
+fn event_texts(path: &std::path::Path) -> Vec<String> {
+    let bytes = std::fs::read(path).expect("read mcap");
+    mcap::MessageStream::new(&bytes)
+        .expect("stream")
+        .map(|m| m.expect("message decodes"))
+        .filter(|m| m.channel.topic == "/events")
+        .map(|m| String::from_utf8_lossy(&m.data).into_owned())
+        .collect()
+}
+
 #[test]
 fn run_log_has_every_topic_with_monotonic_timestamps() {
     let task = common::load_task("stand.toml");
@@ -211,4 +222,82 @@ fn unstable_simulation_stops_cleanly_with_the_log_finalised() {
     assert_eq!(report["ok"], true);
     let events = read_mcap(&mcap);
     assert!(events.contains_key("/events"));
+}
+
+#[test]
+fn success_criteria_are_evaluated_on_the_final_state_and_decide_success() {
+    let src = std::fs::read_to_string(common::task_path("stand.toml")).unwrap()
+        + r#"
+[[success]]
+kind = "on"
+object = "crate"
+prop = "table"
+
+[[success]]
+kind = "upright"
+object = "crate"
+
+[[success]]
+kind = "near"
+object = "crate"
+pos = [0.2, 0.0, 0.85]
+tolerance = 0.05
+"#;
+    let task = wbhold_task::parse_task_str(&src, std::path::Path::new("crit.toml")).unwrap();
+    let (o, mcap) = opts("criteria", Some(1.0));
+    let s = run_task(&task, &o).expect("run");
+    let ok: Vec<bool> = s.criteria.iter().map(|c| c.ok).collect();
+    // On the table and upright, but 0.5 m from the `near` target: the run fails on it.
+    assert_eq!(ok, [true, true, false], "{}", s.render());
+    assert!(
+        s.criteria[2].detail.contains("500 mm"),
+        "{}",
+        s.criteria[2].detail
+    );
+    assert!(!s.success && s.stop_reason == "completed", "{}", s.render());
+    // Each criterion is an /events entry.
+    let events = event_texts(&mcap);
+    assert_eq!(
+        events
+            .iter()
+            .filter(|e| e.contains("success criterion"))
+            .count(),
+        3,
+        "{events:?}"
+    );
+}
+
+#[test]
+fn a_seed_sweep_randomizes_the_scene_and_reports_the_success_rate() {
+    let dir = common::scratch("seeds");
+    let summary = dir.join("seeds.json");
+    let out = common::wbhold(&[
+        "run",
+        "tasks/stand.toml",
+        "--seeds",
+        "1..2",
+        "--threads",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert_eq!(v["successes"], 2);
+    assert_eq!(v["runs"].as_array().map(Vec::len), Some(2));
+    assert!(dir.join("seed-1.mcap").exists() && dir.join("seed-2.mcap").exists());
+    // Different seeds start the crate elsewhere (and it stays there on the table).
+    let task = common::load_task("stand.toml");
+    let (a, b) = (task.randomized(1), task.randomized(2));
+    assert_ne!(a.objects[0].pos, b.objects[0].pos);
+    let bad = common::wbhold(&["run", "tasks/stand.toml", "--seeds", "3..1"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--seeds"));
 }

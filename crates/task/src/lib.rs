@@ -53,9 +53,92 @@ pub struct TaskFile {
     pub objects: Vec<ObjectSpec>,
     pub props: Vec<PropSpec>,
     pub steps: Vec<Step>,
+    /// Success criteria, evaluated when the steps end (all must hold for a successful run).
+    pub success: Vec<Criterion>,
+}
+
+/// A success criterion of a task (`[[success]]`), checked on the final state.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Criterion {
+    /// The robot still holds the object (a grasp or body hold that never broke or was released).
+    Held { object: String },
+    /// The object rests on the prop's top (table, block) within its footprint.
+    On { object: String, prop: String },
+    /// The object is inside the container prop: within its inner walls, below its rim.
+    Inside { object: String, prop: String },
+    /// The object's vertical axis is within `max_tilt_deg` of upright.
+    Upright { object: String, max_tilt_deg: f64 },
+    /// The object's centre is within `tolerance` (m) of `pos` (world).
+    Near {
+        object: String,
+        pos: [f64; 3],
+        tolerance: f64,
+    },
+}
+
+impl Criterion {
+    pub const DEFAULT_MAX_TILT_DEG: f64 = 10.0;
+
+    pub fn object(&self) -> &str {
+        match self {
+            Criterion::Held { object }
+            | Criterion::On { object, .. }
+            | Criterion::Inside { object, .. }
+            | Criterion::Upright { object, .. }
+            | Criterion::Near { object, .. } => object,
+        }
+    }
+
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Criterion::Held { .. } => "held",
+            Criterion::On { .. } => "on",
+            Criterion::Inside { .. } => "inside",
+            Criterion::Upright { .. } => "upright",
+            Criterion::Near { .. } => "near",
+        }
+    }
+}
+
+/// Robustness randomization of [`TaskFile::randomized`]: each object's start x and y move by up
+/// to ± this (m)…
+pub const RANDOM_POS: f64 = 0.02;
+/// …its yaw by up to ± this (degrees)…
+pub const RANDOM_YAW_DEG: f64 = 10.0;
+/// …and its mass and sliding friction are scaled by a factor in 1 ± this.
+pub const RANDOM_SCALE: f64 = 0.10;
+
+/// Draw `k` of the splitmix64 stream of `seed`, uniform in [0, 1).
+fn unit(seed: u64, k: u64) -> f64 {
+    let mut z = seed.wrapping_add(0x9E37_79B9_7F4A_7C15u64.wrapping_mul(k.wrapping_add(1)));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 53) as f64
 }
 
 impl TaskFile {
+    /// The task with every object's start pose, mass and friction perturbed for robustness
+    /// runs (`wbhold run --seeds`): uniform draws, x and y ±[`RANDOM_POS`], yaw
+    /// ±[`RANDOM_YAW_DEG`], mass and sliding friction ×(1 ± [`RANDOM_SCALE`]), five draws per
+    /// object in order from the splitmix64 stream of `seed`; the `[sim] seed` becomes `seed`.
+    /// Deterministic: the same seed gives the same task.
+    pub fn randomized(&self, seed: u64) -> TaskFile {
+        let mut t = self.clone();
+        t.sim.seed = seed;
+        for (i, o) in t.objects.iter_mut().enumerate() {
+            let k = 5 * i as u64;
+            let sym = |j: u64| 2.0 * unit(seed, k + j) - 1.0;
+            o.pos[0] += RANDOM_POS * sym(0);
+            o.pos[1] += RANDOM_POS * sym(1);
+            o.yaw_deg += RANDOM_YAW_DEG * sym(2);
+            o.mass *= 1.0 + RANDOM_SCALE * sym(3);
+            o.friction[0] *= 1.0 + RANDOM_SCALE * sym(4);
+        }
+        t
+    }
+
     /// Sum of the durations of all steps that have one, in seconds.
     pub fn total_duration(&self) -> f64 {
         self.steps.iter().filter_map(Step::duration).sum()

@@ -1,6 +1,6 @@
 //! Task file v0: walk the spanned TOML tree and build a [`TaskFile`].
 
-use crate::{Arm, BodyHold, GripperGrasp, GripperPlace, Strategy, TargetFrame};
+use crate::{Arm, BodyHold, Criterion, GripperGrasp, GripperPlace, Strategy, TargetFrame};
 use std::ops::Range;
 use std::path::Path;
 
@@ -16,7 +16,9 @@ use crate::{
     SimOptions, Step, TaskFile, TaskMeta, UpperController, Walk, WalkUntil,
 };
 
-const ROOT_KEYS: &[&str] = &["task", "robot", "sim", "objects", "props", "steps"];
+const ROOT_KEYS: &[&str] = &[
+    "task", "robot", "sim", "objects", "props", "steps", "success",
+];
 const TASK_KEYS: &[&str] = &["name", "description"];
 const ROBOT_KEYS: &[&str] = &[
     "body",
@@ -219,6 +221,19 @@ fn document(ctx: &Ctx<'_>, root: &Table<'_, '_>) -> R<TaskFile> {
         }
     };
 
+    let object_names: Vec<String> = objects.iter().map(|o| o.name.clone()).collect();
+    let prop_names: Vec<(String, bool)> = props
+        .iter()
+        .map(|p| (p.name.clone(), matches!(p.kind, PropKind::Container { .. })))
+        .collect();
+    let success = match root.get("success") {
+        Some(v) => array_of_tables(ctx, "success", v)?
+            .iter()
+            .map(|t| criterion(ctx, t, &object_names, &prop_names))
+            .collect::<R<Vec<_>>>()?,
+        None => Vec::new(),
+    };
+
     Ok(TaskFile {
         task,
         robot,
@@ -226,6 +241,7 @@ fn document(ctx: &Ctx<'_>, root: &Table<'_, '_>) -> R<TaskFile> {
         objects,
         props,
         steps,
+        success,
     })
 }
 
@@ -944,6 +960,111 @@ fn step(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
     })?;
     t.deny_unknown(ctx, def.keys, Some(&format!("for kind \"{}\"", def.name)))?;
     (def.parse)(ctx, t, objects)
+}
+
+/// `[[success]]` kinds and their keys.
+const CRITERIA: &[(&str, &[&str])] = &[
+    ("held", &["kind", "object"]),
+    ("on", &["kind", "object", "prop"]),
+    ("inside", &["kind", "object", "prop"]),
+    ("upright", &["kind", "object", "max_tilt_deg"]),
+    ("near", &["kind", "object", "pos", "tolerance"]),
+];
+
+/// A prop name: any prop for `on`, a container for `inside`.
+fn prop_ref(
+    ctx: &Ctx<'_>,
+    t: &Table<'_, '_>,
+    props: &[(String, bool)],
+    container: bool,
+) -> R<String> {
+    let names: Vec<&str> = props
+        .iter()
+        .filter(|(_, c)| !container || *c)
+        .map(|(n, _)| n.as_str())
+        .collect();
+    let what = if container {
+        "a container [[props]] entry"
+    } else {
+        "a [[props]] entry"
+    };
+    let allowed = if names.is_empty() {
+        format!("the name of {what} (this task has none)")
+    } else {
+        one_of(&names)
+    };
+    t.req(ctx, "prop", &allowed, |f, v| {
+        let s = crate::value::string(ctx, f, v, &allowed)?;
+        if names.contains(&s) {
+            Ok(s.to_owned())
+        } else {
+            Err(ctx.diag(
+                v.span(),
+                f,
+                format!("no {what} named {}", crate::value::quote(s)),
+                Some(allowed.clone()),
+            ))
+        }
+    })
+}
+
+fn criterion(
+    ctx: &Ctx<'_>,
+    t: &Table<'_, '_>,
+    objects: &[String],
+    props: &[(String, bool)],
+) -> R<Criterion> {
+    let mut all_keys: Vec<&str> = Vec::new();
+    for k in CRITERIA.iter().flat_map(|(_, keys)| keys.iter()) {
+        if !all_keys.contains(k) {
+            all_keys.push(k);
+        }
+    }
+    t.deny_unknown(ctx, &all_keys, None)?;
+    let names: Vec<&str> = CRITERIA.iter().map(|(n, _)| *n).collect();
+    let kinds: Vec<(&str, usize)> = names.iter().enumerate().map(|(i, n)| (*n, i)).collect();
+    let i = t.req(ctx, "kind", &one_of(&names), |f, v| {
+        enum_value(ctx, f, v, &kinds)
+    })?;
+    let (name, keys) = CRITERIA[i];
+    t.deny_unknown(ctx, keys, Some(&format!("for kind \"{name}\"")))?;
+    let object = object_ref(ctx, t, objects)?;
+    Ok(match name {
+        "held" => Criterion::Held { object },
+        "on" => Criterion::On {
+            object,
+            prop: prop_ref(ctx, t, props, false)?,
+        },
+        "inside" => Criterion::Inside {
+            object,
+            prop: prop_ref(ctx, t, props, true)?,
+        },
+        "upright" => {
+            let allowed = "a number in (0, 90] (degrees)";
+            let max_tilt_deg = t
+                .opt("max_tilt_deg", |f, v| {
+                    crate::value::number_with(ctx, f, v, Check::InRange(1e-9, 90.0), Some(allowed))
+                })?
+                .unwrap_or(Criterion::DEFAULT_MAX_TILT_DEG);
+            Criterion::Upright {
+                object,
+                max_tilt_deg,
+            }
+        }
+        _ => {
+            let allowed = "an array of 3 numbers [x, y, z] (metres, world)";
+            let pos = t.req(ctx, "pos", allowed, |f, v| {
+                numbers::<3>(ctx, f, v, Check::Finite, allowed)
+            })?;
+            let tolerance =
+                opt_positive(ctx, t, "tolerance", "a number > 0 (metres)")?.unwrap_or(0.05);
+            Criterion::Near {
+                object,
+                pos,
+                tolerance,
+            }
+        }
+    })
 }
 
 #[cfg(test)]

@@ -620,3 +620,37 @@ fn unknown_upper_controller_lists_the_variants() {
         &["\"full\"", "\"no_vel_pid\"", "\"pd\""],
     );
 }
+
+#[test]
+fn success_criteria_errors_name_the_field_and_the_allowed_values() {
+    let prop = "[[props]]\nname = \"shelf\"\nkind = \"block\"\nsize = [0.1, 0.1, 0.1]\npos = [0.5, 0.0, 0.5]\n";
+    // 6 + 6 + 5 lines of preamble, then the criterion.
+    let pre = format!("{HEAD}{}{prop}", object("cup", ""));
+    let d = err(&format!(
+        "{pre}[[success]]\nkind = \"inside\"\nobject = \"cup\"\nprop = \"shelf\"\n"
+    ));
+    check(&d, "success[0].prop", 21, 8, &["container", "none"]);
+    let d = err(&format!(
+        "{pre}[[success]]\nkind = \"beside\"\nobject = \"cup\"\n"
+    ));
+    check(
+        &d,
+        "success[0].kind",
+        19,
+        8,
+        &["held", "on", "inside", "upright", "near"],
+    );
+    let d = err(&format!(
+        "{pre}[[success]]\nkind = \"on\"\nobject = \"mug\"\nprop = \"shelf\"\n"
+    ));
+    check(&d, "success[0].object", 20, 10, &["\"cup\""]);
+    let d = err(&format!(
+        "{pre}[[success]]\nkind = \"upright\"\nobject = \"cup\"\nmax_tilt_deg = 120\n"
+    ));
+    check(&d, "success[0].max_tilt_deg", 21, 16, &["90"]);
+    let d = err(&format!(
+        "{pre}[[success]]\nkind = \"held\"\nobject = \"cup\"\nprop = \"shelf\"\n"
+    ));
+    assert_eq!(d.field, "success[0].prop", "{d}");
+    assert!(d.to_string().contains("held"), "{d}");
+}

@@ -223,3 +223,48 @@ fn serializes_with_toml_spellings() {
     assert_eq!(v["steps"][0]["kind"], "hold");
     assert_eq!(v["steps"][0]["duration"], 1.0);
 }
+
+#[test]
+fn randomized_tasks_are_deterministic_bounded_and_differ_by_seed() {
+    let base = ok(r#"
+[task]
+name = "r"
+[[objects]]
+name = "a"
+shape = "sphere"
+size = [0.03]
+mass = 0.5
+pos = [0.4, 0.1, 0.8]
+[[objects]]
+name = "b"
+shape = "sphere"
+size = [0.03]
+mass = 1.0
+pos = [0.3, -0.1, 0.8]
+[[steps]]
+kind = "stand"
+duration = 1.0
+"#);
+    let a = base.randomized(7);
+    assert_eq!(a, base.randomized(7));
+    assert_ne!(a, base.randomized(8));
+    assert_eq!(a.sim.seed, 7);
+    for seed in 0..200 {
+        let r = base.randomized(seed);
+        for (o, b) in r.objects.iter().zip(&base.objects) {
+            assert!((o.pos[0] - b.pos[0]).abs() <= wbhold_task::RANDOM_POS);
+            assert!((o.pos[1] - b.pos[1]).abs() <= wbhold_task::RANDOM_POS);
+            assert_eq!(o.pos[2], b.pos[2]);
+            assert!((o.yaw_deg - b.yaw_deg).abs() <= wbhold_task::RANDOM_YAW_DEG);
+            let m = o.mass / b.mass;
+            assert!((0.9..=1.1).contains(&m), "{m}");
+            let f = o.friction[0] / b.friction[0];
+            assert!((0.9..=1.1).contains(&f), "{f}");
+        }
+        // The two objects get different perturbations.
+        assert_ne!(
+            r.objects[0].pos[0] - base.objects[0].pos[0],
+            r.objects[1].pos[0] - base.objects[1].pos[0]
+        );
+    }
+}
