@@ -162,11 +162,21 @@ fn mutate(rng: &mut XorShift, src: &str) -> String {
 
 #[test]
 fn mutated_task_files_never_panic() {
-    let stand = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tasks/stand.toml"),
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
-    let bases = [stand.as_str(), RICH];
+    let shipped = |name: &str| {
+        std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../tasks")
+                .join(name),
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"))
+    };
+    // The shipped tasks cover every step kind and the success criteria.
+    let (stand, place, hold_walk) = (
+        shipped("stand.toml"),
+        shipped("place.toml"),
+        shipped("hold_walk.toml"),
+    );
+    let bases = [stand.as_str(), RICH, place.as_str(), hold_walk.as_str()];
     for base in bases {
         parse_task_str(base, Path::new("base.toml")).unwrap_or_else(|e| panic!("{e}"));
     }
@@ -178,7 +188,7 @@ fn mutated_task_files_never_panic() {
     let n: usize = std::env::var("WBHOLD_FUZZ_ITERS")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(4000);
+        .unwrap_or(12_000);
     let mut samples = Vec::new();
     for iter in 0..n {
         let base = bases[iter % bases.len()];
