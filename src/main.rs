@@ -22,9 +22,17 @@ enum Command {
     /// Run a task file: simulate, log to MCAP, print a summary. Exit code 0 only on success.
     Run {
         task: PathBuf,
-        /// MCAP log path (default: runs/<task>-<UTC time>.mcap).
+        /// MCAP log path (default: runs/<task>-<UTC time>.mcap); with --seeds, the folder of
+        /// the logs (default runs/<task>-seeds-<UTC time>/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Robustness sweep: A..B or a list; one randomized run per seed (object poses ±2 cm,
+        /// yaw ±10°, mass and friction ±10 %), in parallel; reports the success rate.
+        #[arg(long)]
+        seeds: Option<String>,
+        /// Worker threads of a --seeds sweep (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
         /// Write the run summary as JSON here.
         #[arg(long)]
         summary: Option<PathBuf>,
@@ -289,6 +297,8 @@ fn real_main() -> Result<bool> {
             seed,
             duration,
             quiet,
+            seeds,
+            threads,
         } => {
             if let Some(d) = duration
                 && !(d.is_finite() && d > 0.0)
@@ -300,6 +310,30 @@ fn real_main() -> Result<bool> {
             for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
                 signal_hook::flag::register(sig, stop.clone())
                     .context("installing the signal handler")?;
+            }
+            if let Some(spec) = seeds {
+                if seed.is_some() || duration.is_some() {
+                    bail!("--seeds cannot be combined with --seed or --duration");
+                }
+                let list = wbhold::seeds::parse_seeds(&spec).map_err(anyhow::Error::msg)?;
+                let dir = out.unwrap_or_else(|| wbhold::seeds::default_dir(&parsed.task.name));
+                let report = wbhold::seeds::run_seeds(
+                    &parsed,
+                    &task,
+                    &list,
+                    threads_or_all(threads),
+                    &dir,
+                    stop,
+                )
+                .with_context(|| format!("running {} over seeds {spec}", task.display()))?;
+                print!("{}", report.render());
+                println!("logs in {}", dir.display());
+                if let Some(path) = summary {
+                    let json = serde_json::to_string_pretty(&report)?;
+                    std::fs::write(&path, json + "\n")
+                        .with_context(|| format!("writing {}", path.display()))?;
+                }
+                return Ok(report.successes == report.runs.len());
             }
             let opts = RunOptions {
                 task_path: task.clone(),
