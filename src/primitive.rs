@@ -1055,3 +1055,31 @@ pub fn body_hold_check(w: &World, side: usize, body: usize, frame: ArmFrame) -> 
     }
     Ok(())
 }
+
+/// Stages of `release`: a gripper opens (then the arm goes home); a body hold's arm goes home,
+/// which ends its press. Fails if the object is not held.
+pub fn release(
+    world: &mut World,
+    object: &str,
+    holds: &crate::holds::Holds,
+) -> Result<Vec<Stage>, String> {
+    object_info(world, object)?;
+    let h = holds.get(object).ok_or_else(|| {
+        format!("not held: `{object}` is in no grasp or hold (grasp or hold it first)")
+    })?;
+    let side = h.side;
+    let mut stages = Vec::new();
+    if h.kind == crate::holds::HoldKind::Gripper {
+        stages.push(Stage::Grip {
+            side,
+            mode: GripMode::Position(0.0),
+            rate: Some(2.0),
+            wait: GripWait::Time(0.8),
+        });
+    }
+    stages.push(Stage::Home {
+        side,
+        duration: 1.2,
+    });
+    Ok(stages)
+}

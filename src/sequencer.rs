@@ -5,7 +5,7 @@ use crate::primitive::{self, GraspParams, PlaceParams, Primitive, Progress};
 use crate::run::{RunError, World};
 use crate::summary::StepResult;
 use wbhold_log::{Event, EventSink, Level};
-use wbhold_task::{GripperGrasp, PolicyName, Step, TargetFrame, WalkUntil};
+use wbhold_task::{GripperGrasp, PolicyName, Step, TargetFrame, WaitUntil, WalkUntil};
 
 fn grasp_params(g: &GripperGrasp) -> GraspParams {
     let mut p = GraspParams::new(&g.object, g.arm.index(), g.strategy);
@@ -19,6 +19,13 @@ fn grasp_params(g: &GripperGrasp) -> GraspParams {
 pub const HEADING_GAIN: f64 = 1.5;
 pub const MAX_STEER: f64 = 0.4;
 pub const STEER_PERIOD_S: f64 = 0.02;
+/// A turn ends this close to its angle (rad; the policy keeps turning a little).
+pub const TURN_TOLERANCE: f64 = 0.03;
+/// An object has settled when it moves slower than this (m/s), sampled every
+/// [`SETTLE_SAMPLE_S`], for [`SETTLED_FOR_S`].
+pub const SETTLED_SPEED: f64 = 0.02;
+pub const SETTLE_SAMPLE_S: f64 = 0.05;
+pub const SETTLED_FOR_S: f64 = 0.3;
 
 /// An angle in (−π, π].
 pub fn wrap_angle(a: f64) -> f64 {
@@ -45,6 +52,14 @@ struct Active {
     heading: f64,
     /// When the heading correction was last sent (s).
     steered_at: f64,
+    /// A turn: how far it has turned (rad) and the last yaw seen.
+    turned: f64,
+    last_yaw: f64,
+    /// A wait for an object to settle: its last sampled position and time, and since when it
+    /// has been still.
+    last_pos: [f64; 3],
+    last_t: f64,
+    still_since: Option<f64>,
     /// The stage machine of a primitive step.
     primitive: Option<Primitive>,
 }
@@ -145,7 +160,13 @@ impl Sequencer {
             Step::GripperGrasp(g) => (&g.object, g.arm.index(), Some(HoldKind::Gripper)),
             Step::WristTorsoHold(h) => (&h.object, h.arm.index(), Some(HoldKind::WristTorso)),
             Step::GripperPlace(p) => (&p.grasp.object, p.grasp.arm.index(), None),
-            Step::Hold { .. } | Step::Stand { .. } | Step::Walk(_) => return Ok(()),
+            Step::Release { object } => (object, 0, None),
+            Step::Hold { .. }
+            | Step::Stand { .. }
+            | Step::Walk(_)
+            | Step::Torso { .. }
+            | Step::Turn { .. }
+            | Step::Wait { .. } => return Ok(()),
         };
         let time = world.sim.time();
         let Some(kind) = kind else {
@@ -229,6 +250,32 @@ impl Sequencer {
                 world.stand();
                 None
             }
+            Step::Torso {
+                yaw,
+                roll,
+                pitch,
+                duration,
+            } => {
+                world
+                    .waist
+                    .move_to(&world.control.upper, [*yaw, *roll, *pitch], *duration, time);
+                None
+            }
+            Step::Turn {
+                angle_deg,
+                yaw_rate,
+                policy,
+                ..
+            } => {
+                let rate = yaw_rate.abs() * angle_deg.signum();
+                world.set_walk_command(*policy, 0.0, 0.0, rate)?;
+                None
+            }
+            Step::Release { object } => match primitive::release(world, object, &self.holds) {
+                Ok(stages) => Some(Primitive::new("release", stages)),
+                Err(why) => return self.not_started(index, time, p, why),
+            },
+            Step::Wait { .. } => None,
             Step::Walk(w) => {
                 world.walk(w)?;
                 None
@@ -277,6 +324,14 @@ impl Sequencer {
             start_xy: [p[0], p[1]],
             heading: primitive::body_yaw(world.sim.xquat(world.pelvis)),
             steered_at: time,
+            turned: 0.0,
+            last_yaw: primitive::body_yaw(world.sim.xquat(world.pelvis)),
+            last_pos: step
+                .object()
+                .and_then(|o| world.object_body(o))
+                .map_or([0.0; 3], |b| world.sim.xpos(b)),
+            last_t: time,
+            still_since: None,
             primitive,
         });
         Ok(Ok(()))
@@ -295,6 +350,11 @@ impl Sequencer {
             start_xy: [p[0], p[1]],
             heading: 0.0,
             steered_at: time,
+            turned: 0.0,
+            last_yaw: 0.0,
+            last_pos: [0.0; 3],
+            last_t: time,
+            still_since: None,
             primitive: None,
         });
         Ok(Err(why))
@@ -335,7 +395,69 @@ impl Sequencer {
                     _ => None,
                 }
             }
-            Step::GripperGrasp(_) | Step::GripperPlace(_) | Step::WristTorsoHold(_) => {
+            Step::Torso { duration, .. } => (elapsed + half_tick >= *duration).then_some(Ok(())),
+            Step::Turn {
+                angle_deg,
+                policy,
+                timeout,
+                ..
+            } => {
+                let yaw = primitive::body_yaw(world.sim.xquat(world.pelvis));
+                a.turned += wrap_angle(yaw - a.last_yaw);
+                a.last_yaw = yaw;
+                let goal = angle_deg.to_radians();
+                let expected = self.steps[a.index].expected_duration();
+                if a.turned.abs() >= goal.abs() - TURN_TOLERANCE {
+                    Some(
+                        world
+                            .set_walk_command(*policy, 0.0, 0.0, 0.0)
+                            .map_err(|e| e.to_string()),
+                    )
+                } else if elapsed >= timeout.unwrap_or(2.0 * expected + 5.0) {
+                    Some(Err(format!(
+                        "timeout: turned {:.0}° of {angle_deg:.0}° in {elapsed:.1} s",
+                        a.turned.to_degrees()
+                    )))
+                } else {
+                    None
+                }
+            }
+            Step::Wait { duration, until } => match until {
+                None => (elapsed + half_tick >= *duration).then_some(Ok(())),
+                Some(WaitUntil::Settled { object }) => {
+                    let Some(body) = world.object_body(object) else {
+                        return Some(Err(format!("no object `{object}`")));
+                    };
+                    let t = world.sim.time();
+                    let pos = world.sim.xpos(body);
+                    let dt = t - a.last_t;
+                    if dt >= SETTLE_SAMPLE_S {
+                        let d = (0..3)
+                            .map(|k| (pos[k] - a.last_pos[k]).powi(2))
+                            .sum::<f64>();
+                        let speed = d.sqrt() / dt;
+                        a.last_pos = pos;
+                        a.last_t = t;
+                        if speed < SETTLED_SPEED {
+                            let since = *a.still_since.get_or_insert(t - dt);
+                            if t - since >= SETTLED_FOR_S {
+                                return Some(Ok(()));
+                            }
+                        } else {
+                            a.still_since = None;
+                        }
+                    }
+                    (elapsed >= *duration).then(|| {
+                        Err(format!(
+                            "timeout: `{object}` did not settle within {duration:.1} s"
+                        ))
+                    })
+                }
+            },
+            Step::GripperGrasp(_)
+            | Step::GripperPlace(_)
+            | Step::WristTorsoHold(_)
+            | Step::Release { .. } => {
                 let prim = a.primitive.as_mut()?;
                 match prim.update(world) {
                     Progress::Running => None,

@@ -4,8 +4,7 @@ use wbhold::World;
 use wbhold::holds::HoldKind;
 use wbhold::manip::ArmFrame;
 use wbhold::primitive::{HoldParams, Primitive, Progress, Strategy, wrist_torso_hold};
-use wbhold::sequencer::{SeqState, Sequencer};
-use wbhold_log::Event;
+use wbhold::sequencer::SeqState;
 
 /// A 0.5 kg box on a small stand just in front of the torso's left half.
 const WRIST_SCENE: &str = r#"
@@ -95,28 +94,12 @@ fn a_wrist_torso_hold_carries_the_box_five_metres_from_the_task_file() {
     assert!(bx[2] > 0.75, "box {bx:?}");
 }
 
-/// Runs a task's steps with the sequencer (no log) until they end or `cap_s` simulated seconds.
-fn run_steps(task: &wbhold_task::TaskFile, cap_s: f64) -> (SeqState, Sequencer, World, Vec<Event>) {
-    let mut world = World::new(&common::assets(), task).unwrap();
-    let mut seq = Sequencer::new(&task.steps);
-    let mut events = Vec::new();
-    let mut cmd = vec![0.0; world.sim.nu()];
-    let state = loop {
-        let state = seq.update(&mut world, &mut events).unwrap();
-        if state != SeqState::Running || world.sim.time() > cap_s {
-            break state;
-        }
-        world.tick(&mut cmd).unwrap();
-    };
-    (state, seq, world, events)
-}
-
 #[test]
 fn a_hold_persists_across_steps_and_a_broken_hold_fails_the_step_naming_the_object() {
     let mut task = common::load_task("hold_walk.toml");
     // Up to and including the turn: the hold begins in step 4 and must last through 5 and 6.
     task.steps.truncate(7);
-    let (state, seq, world, events) = run_steps(&task, 60.0);
+    let (state, seq, world, events) = common::run_steps(&task, 60.0);
     assert_eq!(state, SeqState::Finished, "{:?}", seq.results);
     let held = seq
         .holds
@@ -131,7 +114,7 @@ fn a_hold_persists_across_steps_and_a_broken_hold_fails_the_step_naming_the_obje
     if let Some(wbhold_task::Step::WristTorsoHold(h)) = task.steps.get_mut(4) {
         h.strategy = Strategy::Position;
     }
-    let (state, seq, _, events) = run_steps(&task, 60.0);
+    let (state, seq, _, events) = common::run_steps(&task, 60.0);
     assert_eq!(state, SeqState::Failed);
     let failed = seq.results.iter().find(|r| !r.ok).expect("a failed step");
     assert!(failed.index > 4, "{failed:?}");

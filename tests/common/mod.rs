@@ -118,3 +118,28 @@ pub fn numbers(v: &serde_json::Value) -> Vec<f64> {
         .map(|x| x.as_f64().expect("a number"))
         .collect()
 }
+
+/// Runs a task's steps with the sequencer (no log) until they end or `cap_s` simulated seconds.
+pub fn run_steps(
+    task: &wbhold_task::TaskFile,
+    cap_s: f64,
+) -> (
+    wbhold::sequencer::SeqState,
+    wbhold::sequencer::Sequencer,
+    wbhold::World,
+    Vec<wbhold_log::Event>,
+) {
+    use wbhold::sequencer::{SeqState, Sequencer};
+    let mut world = wbhold::World::new(&assets(), task).unwrap();
+    let mut seq = Sequencer::new(&task.steps);
+    let mut events = Vec::new();
+    let mut cmd = vec![0.0; world.sim.nu()];
+    let state = loop {
+        let state = seq.update(&mut world, &mut events).unwrap();
+        if state != SeqState::Running || world.sim.time() > cap_s {
+            break state;
+        }
+        world.tick(&mut cmd).unwrap();
+    };
+    (state, seq, world, events)
+}

@@ -363,6 +363,38 @@ pub enum Step {
     GripperPlace(GripperPlace),
     /// Press an object against the torso with the wrist (admittance or position control).
     WristTorsoHold(BodyHold),
+    /// Move the waist to (yaw, roll, pitch) rad over `duration` s (minimum jerk), then hold it.
+    Torso {
+        yaw: f64,
+        roll: f64,
+        pitch: f64,
+        duration: f64,
+    },
+    /// Turn in place by `angle_deg` (counter-clockwise positive) at `yaw_rate`.
+    Turn {
+        angle_deg: f64,
+        yaw_rate: f64,
+        policy: PolicyName,
+        /// Give up after this many seconds; default: twice the expected time + 5 s.
+        timeout: Option<f64>,
+    },
+    /// Let go of a held object: open the gripper, or end the body hold's press (the arm goes
+    /// home); the object is no longer watched.
+    Release { object: String },
+    /// Keep everything as it is for `duration` s, or until a condition (then `duration` is the
+    /// timeout and not meeting it fails the step).
+    Wait {
+        duration: f64,
+        until: Option<WaitUntil>,
+    },
+}
+
+/// What a `wait` step waits for.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "until", rename_all = "snake_case")]
+pub enum WaitUntil {
+    /// The object moves slower than 2 cm/s for 0.3 s.
+    Settled { object: String },
 }
 
 /// A body-hold step (`wrist_torso_hold`).
@@ -487,6 +519,9 @@ impl PolicyName {
     }
 }
 
+/// How long a `release` step takes (s): open (or lift off) and move the arm home.
+pub const RELEASE_S: f64 = 2.0;
+
 /// How long a walk lasts.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -522,6 +557,10 @@ impl Step {
             Step::GripperGrasp(_) => "gripper_grasp",
             Step::GripperPlace(_) => "gripper_place",
             Step::WristTorsoHold(_) => "wrist_torso_hold",
+            Step::Torso { .. } => "torso",
+            Step::Turn { .. } => "turn",
+            Step::Release { .. } => "release",
+            Step::Wait { .. } => "wait",
         }
     }
 
@@ -531,7 +570,17 @@ impl Step {
             Step::GripperGrasp(g) => Some(&g.object),
             Step::GripperPlace(p) => Some(&p.grasp.object),
             Step::WristTorsoHold(h) => Some(&h.object),
-            Step::Hold { .. } | Step::Stand { .. } | Step::Walk(_) => None,
+            Step::Release { object } => Some(object),
+            Step::Wait {
+                until: Some(WaitUntil::Settled { object }),
+                ..
+            } => Some(object),
+            Step::Hold { .. }
+            | Step::Stand { .. }
+            | Step::Walk(_)
+            | Step::Torso { .. }
+            | Step::Turn { .. }
+            | Step::Wait { .. } => None,
         }
     }
 
@@ -546,6 +595,14 @@ impl Step {
             Step::GripperGrasp(_) => 6.0,
             Step::GripperPlace(_) => 14.0,
             Step::WristTorsoHold(_) => 7.0,
+            Step::Turn {
+                angle_deg,
+                yaw_rate,
+                ..
+            } => angle_deg.to_radians().abs() / yaw_rate.abs().max(1e-6),
+            Step::Release { .. } => RELEASE_S,
+            // At most the timeout.
+            Step::Wait { duration, .. } => *duration,
             other => other.duration().unwrap_or(0.0),
         }
     }
@@ -553,12 +610,23 @@ impl Step {
     /// Fixed duration in seconds, if the step has one.
     pub fn duration(&self) -> Option<f64> {
         match self {
-            Step::Hold { duration, .. } | Step::Stand { duration } => Some(*duration),
+            Step::Hold { duration, .. }
+            | Step::Stand { duration }
+            | Step::Torso { duration, .. }
+            | Step::Wait {
+                duration,
+                until: None,
+            } => Some(*duration),
             Step::Walk(w) => match w.until {
                 WalkUntil::Duration(d) => Some(d),
                 WalkUntil::Distance(_) => None,
             },
-            Step::GripperGrasp(_) | Step::GripperPlace(_) | Step::WristTorsoHold(_) => None,
+            Step::GripperGrasp(_)
+            | Step::GripperPlace(_)
+            | Step::WristTorsoHold(_)
+            | Step::Turn { .. }
+            | Step::Release { .. }
+            | Step::Wait { until: Some(_), .. } => None,
         }
     }
 }

@@ -13,7 +13,7 @@ use crate::value::{
 };
 use crate::{
     EndEffector, ObjectSpec, PolicyName, PropKind, PropSpec, RobotBody, RobotOptions, Shape,
-    SimOptions, Step, TaskFile, TaskMeta, UpperController, Walk, WalkUntil,
+    SimOptions, Step, TaskFile, TaskMeta, UpperController, WaitUntil, Walk, WalkUntil,
 };
 
 const ROOT_KEYS: &[&str] = &[
@@ -652,6 +652,26 @@ struct StepKindDef {
 
 const STEP_KINDS: &[StepKindDef] = &[
     StepKindDef {
+        name: "torso",
+        keys: &["kind", "yaw", "roll", "pitch", "duration"],
+        parse: step_torso,
+    },
+    StepKindDef {
+        name: "turn",
+        keys: &["kind", "angle_deg", "yaw_rate", "policy", "timeout"],
+        parse: step_turn,
+    },
+    StepKindDef {
+        name: "release",
+        keys: &["kind", "object"],
+        parse: step_release,
+    },
+    StepKindDef {
+        name: "wait",
+        keys: &["kind", "duration", "until", "object"],
+        parse: step_wait,
+    },
+    StepKindDef {
         name: "hold",
         keys: &["kind", "duration", "height"],
         parse: step_hold,
@@ -846,6 +866,83 @@ fn step_gripper_place(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R
         frame,
         tolerance,
     }))
+}
+
+/// Waist ranges the `torso` step accepts (rad): within the G1's joint limits.
+pub const TORSO_YAW: f64 = 1.5;
+pub const TORSO_TILT: f64 = 0.5;
+
+fn step_torso(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
+    let angle = |key: &str, lim: f64| -> R<f64> {
+        let allowed = format!("a number in [-{lim}, {lim}] (rad)");
+        Ok(t.opt(key, |f, v| {
+            crate::value::number_with(ctx, f, v, Check::InRange(-lim, lim), Some(&allowed))
+        })?
+        .unwrap_or(0.0))
+    };
+    Ok(Step::Torso {
+        yaw: angle("yaw", TORSO_YAW)?,
+        roll: angle("roll", TORSO_TILT)?,
+        pitch: angle("pitch", TORSO_TILT)?,
+        duration: opt_positive(ctx, t, "duration", "a finite number > 0 (seconds)")?.unwrap_or(1.0),
+    })
+}
+
+fn policy(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<PolicyName> {
+    let policies = [("homie", PolicyName::Homie), ("amo", PolicyName::Amo)];
+    Ok(t.opt("policy", |f, v| enum_value(ctx, f, v, &policies))?
+        .unwrap_or_default())
+}
+
+fn step_turn(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
+    let allowed = "a nonzero number in [-360, 360] (degrees, counter-clockwise positive)";
+    let angle_deg = t.req(ctx, "angle_deg", allowed, |f, v| {
+        let a = crate::value::number_with(ctx, f, v, Check::InRange(-360.0, 360.0), Some(allowed))?;
+        if a == 0.0 {
+            return Err(ctx.diag(v.span(), f, "a turn of 0°", Some(allowed.to_owned())));
+        }
+        Ok(a)
+    })?;
+    let rate_allowed = "a number in (0, 1.0] (rad/s): HOMIE's trained yaw-rate range";
+    let yaw_rate = t
+        .opt("yaw_rate", |f, v| {
+            crate::value::number_with(ctx, f, v, Check::InRange(1e-6, 1.0), Some(rate_allowed))
+        })?
+        .unwrap_or(0.5);
+    Ok(Step::Turn {
+        angle_deg,
+        yaw_rate,
+        policy: policy(ctx, t)?,
+        timeout: opt_positive(ctx, t, "timeout", "a finite number > 0 (seconds)")?,
+    })
+}
+
+fn step_release(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
+    Ok(Step::Release {
+        object: object_ref(ctx, t, objects)?,
+    })
+}
+
+fn step_wait(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
+    let duration = duration(ctx, t)?;
+    let conditions = [("settled", ())];
+    let until = match t.opt("until", |f, v| enum_value(ctx, f, v, &conditions))? {
+        Some(()) => Some(WaitUntil::Settled {
+            object: object_ref(ctx, t, objects)?,
+        }),
+        None => {
+            if let Some(v) = t.get("object") {
+                return Err(ctx.diag(
+                    v.span(),
+                    t.child("object"),
+                    "an object without a condition",
+                    Some("until = \"settled\" with the object, or no object".to_owned()),
+                ));
+            }
+            None
+        }
+    };
+    Ok(Step::Wait { duration, until })
 }
 
 fn step_stand(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {

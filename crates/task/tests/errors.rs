@@ -654,3 +654,23 @@ fn success_criteria_errors_name_the_field_and_the_allowed_values() {
     assert_eq!(d.field, "success[0].prop", "{d}");
     assert!(d.to_string().contains("held"), "{d}");
 }
+
+#[test]
+fn new_step_kinds_reject_bad_values_with_the_allowed_ones() {
+    // The step under test replaces HEAD's hold step (lines 4.. of the file).
+    let pre = "[task]\nname = \"t\"\n\n[[steps]]\n";
+    let d = err(&format!("{pre}kind = \"turn\"\nangle_deg = 0\n"));
+    check(&d, "steps[0].angle_deg", 6, 13, &["nonzero", "360"]);
+    let d = err(&format!("{pre}kind = \"torso\"\nroll = 0.9\n"));
+    check(&d, "steps[0].roll", 6, 8, &["0.5"]);
+    let d = err(&format!(
+        "{pre}kind = \"wait\"\nduration = 2.0\nobject = \"x\"\n"
+    ));
+    check(&d, "steps[0].object", 7, 10, &["settled"]);
+    let d = err(&format!(
+        "{pre}kind = \"wait\"\nduration = 2.0\nuntil = \"still\"\n"
+    ));
+    check(&d, "steps[0].until", 7, 9, &["settled"]);
+    let d = err(&format!("{pre}kind = \"release\"\n"));
+    assert_eq!(d.field, "steps[0].object", "{d}");
+}

@@ -1,0 +1,121 @@
+//! The `torso`, `turn`, `wait` and `release` steps (physics; run in release).
+mod common;
+use wbhold::primitive::body_yaw;
+use wbhold::sequencer::SeqState;
+
+/// A 0.5 kg box on a small stand just in front of the torso's left half (as in
+/// tasks/wrist_hold.toml), held, the torso turned, then released.
+const SRC: &str = r#"
+[task]
+name = "steps"
+[[props]]
+name = "stand"
+kind = "block"
+size = [0.03, 0.04, 0.01]
+pos = [0.125, 0.05, 0.85]
+[[objects]]
+name = "box"
+shape = "box"
+size = [0.03, 0.04, 0.06]
+mass = 0.5
+pos = [0.125, 0.05, 0.92]
+[[steps]]
+kind = "stand"
+duration = 0.3
+[[steps]]
+kind = "wrist_torso_hold"
+object = "box"
+arm = "left"
+[[steps]]
+kind = "torso"
+yaw = -0.15
+duration = 1.0
+[[steps]]
+kind = "wait"
+duration = 1.0
+[[steps]]
+kind = "release"
+object = "box"
+[[steps]]
+kind = "wait"
+until = "settled"
+object = "box"
+duration = 5.0
+"#;
+
+#[test]
+fn the_torso_turns_with_a_hold_then_the_release_lets_the_object_go() {
+    let task = wbhold_task::parse_task_str(SRC, std::path::Path::new("steps.toml")).unwrap();
+    let (state, seq, world, events) = common::run_steps(&task, 40.0);
+    assert_eq!(state, SeqState::Finished, "{:?}", seq.results);
+    // The waist turned (torso yaw relative to the pelvis).
+    let torso = world.sim.model().body_id("torso_link").unwrap();
+    let rel = body_yaw(world.sim.xquat(torso)) - body_yaw(world.sim.xquat(world.pelvis));
+    assert!((rel + 0.15).abs() < 0.03, "torso yaw {rel:.3} rad");
+    // Released: no longer held, the hold ended by the release step, and the box has come to
+    // rest away from the wrist.
+    assert!(seq.holds.get("box").is_none());
+    assert!(events.iter().any(|e| e.name == "hold_end"));
+    assert!(
+        !events.iter().any(|e| e.name == "hold_broken"),
+        "{events:?}"
+    );
+    let bx = world.sim.xpos(world.object_body("box").unwrap());
+    let wrist = world
+        .sim
+        .site_xpos(world.zone_site(0, wbhold::manip::ArmFrame::Wrist));
+    let d = (0..3)
+        .map(|k| (bx[k] - wrist[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(d > 0.05, "box {bx:?} still at the wrist {wrist:?}");
+}
+
+#[test]
+fn releasing_an_object_that_is_not_held_fails_naming_it() {
+    let src = SRC.replace(
+        "[[steps]]\nkind = \"wrist_torso_hold\"\nobject = \"box\"\narm = \"left\"\n",
+        "",
+    );
+    let task = wbhold_task::parse_task_str(&src, std::path::Path::new("steps.toml")).unwrap();
+    let (state, seq, _, _) = common::run_steps(&task, 20.0);
+    assert_eq!(state, SeqState::Failed);
+    let failed = seq.results.iter().find(|r| !r.ok).expect("a failed step");
+    assert_eq!(failed.kind, "release");
+    assert!(
+        failed.message.contains("not held") && failed.message.contains("`box`"),
+        "{}",
+        failed.message
+    );
+}
+
+#[test]
+fn a_turn_step_turns_by_its_angle() {
+    let src = r#"
+[task]
+name = "turn"
+[[steps]]
+kind = "hold"
+height = 0.74
+duration = 1.5
+[[steps]]
+kind = "turn"
+angle_deg = 90
+yaw_rate = 0.6
+[[steps]]
+kind = "hold"
+duration = 1.5
+"#;
+    let task = wbhold_task::parse_task_str(src, std::path::Path::new("turn.toml")).unwrap();
+    let world = wbhold::World::new(&common::assets(), &task).unwrap();
+    let yaw0 = body_yaw(world.sim.xquat(world.pelvis));
+    drop(world);
+    let (state, seq, world, _) = common::run_steps(&task, 30.0);
+    assert_eq!(state, SeqState::Finished, "{:?}", seq.results);
+    let turned = wbhold::sequencer::wrap_angle(body_yaw(world.sim.xquat(world.pelvis)) - yaw0);
+    assert!(
+        (turned.to_degrees() - 90.0).abs() < 10.0,
+        "turned {:.1}°",
+        turned.to_degrees()
+    );
+}
