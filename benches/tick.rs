@@ -49,9 +49,54 @@ fn bench_tick(c: &mut Criterion) {
     g.finish();
 }
 
+/// The full tick mid-task: `tasks/hold_walk.toml` 22 s in — HOMIE walking (its 50 Hz policy
+/// step amortised over the ticks), the wrist pressing the box under admittance control, the
+/// sequencer with its hold monitor and heading hold, physics. (Logging runs on its own thread.)
+fn bench_task_tick(c: &mut Criterion) {
+    use wbhold::sequencer::{SeqState, Sequencer};
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tasks/hold_walk.toml");
+    let mut task = wbhold_task::parse_task_file(&path).expect("tasks/hold_walk.toml");
+    // The last walk long enough that the bench never reaches its end.
+    if let Some(wbhold_task::Step::Walk(walk)) = task
+        .steps
+        .iter_mut()
+        .rfind(|s| matches!(s, wbhold_task::Step::Walk(_)))
+    {
+        walk.until = wbhold_task::WalkUntil::Distance(100.0);
+        walk.timeout = None;
+    }
+    let assets = wbhold_sim::Assets::locate().expect("assets (WBHOLD_ASSETS)");
+    let mut w = World::new(&assets, &task).expect("world");
+    let mut seq = Sequencer::new(&task.steps);
+    let mut events: Vec<wbhold_log::Event> = Vec::new();
+    let mut cmd = vec![0.0; w.sim.nu()];
+    while w.sim.time() < 22.0 {
+        assert_eq!(
+            seq.update(&mut w, &mut events).expect("update"),
+            SeqState::Running
+        );
+        w.tick(&mut cmd).expect("stable");
+    }
+    assert!(
+        seq.holds.get("box").is_some(),
+        "the box is held while walking"
+    );
+    let mut g = c.benchmark_group("hold_walk");
+    g.bench_function(
+        "full tick mid-task (sequencer + policy + press + mj_step)",
+        |b| {
+            b.iter(|| {
+                seq.update(&mut w, &mut events).expect("update");
+                w.tick(black_box(&mut cmd)).expect("stable")
+            })
+        },
+    );
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(4));
-    targets = bench_tick
+    targets = bench_tick, bench_task_tick
 }
 criterion_main!(benches);
