@@ -778,15 +778,21 @@ fn step_wrist_torso_hold(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -
     }))
 }
 
-/// `object = "name"`: must name one of the task's `[[objects]]`.
-fn object_ref(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<String> {
-    let names: Vec<&str> = objects.iter().map(String::as_str).collect();
+/// `key = "name"` naming one of `names`: a `noun` (e.g. "object") of the file's `section`
+/// (e.g. "an [[objects]] entry"), for the messages.
+fn name_ref(
+    ctx: &Ctx<'_>,
+    t: &Table<'_, '_>,
+    key: &str,
+    names: &[&str],
+    (noun, section): (&str, &str),
+) -> R<String> {
     let allowed = if names.is_empty() {
-        "the name of an [[objects]] entry (this task has none)".to_owned()
+        format!("the name of {section} (this task has none)")
     } else {
-        one_of(&names)
+        one_of(names)
     };
-    t.req(ctx, "object", &allowed, |f, v| {
+    t.req(ctx, key, &allowed, |f, v| {
         let s = crate::value::string(ctx, f, v, &allowed)?;
         if names.contains(&s) {
             Ok(s.to_owned())
@@ -794,11 +800,17 @@ fn object_ref(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<String>
             Err(ctx.diag(
                 v.span(),
                 f,
-                format!("no object named {}", crate::value::quote(s)),
+                format!("no {noun} named {}", crate::value::quote(s)),
                 Some(allowed.clone()),
             ))
         }
     })
+}
+
+/// `object = "name"`: must name one of the task's `[[objects]]`.
+fn object_ref(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<String> {
+    let names: Vec<&str> = objects.iter().map(String::as_str).collect();
+    name_ref(ctx, t, "object", &names, ("object", "an [[objects]] entry"))
 }
 
 fn arm(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Arm> {
@@ -1081,28 +1093,11 @@ fn prop_ref(
         .map(|(n, _)| n.as_str())
         .collect();
     let what = if container {
-        "a container [[props]] entry"
+        ("container prop", "a container [[props]] entry")
     } else {
-        "a [[props]] entry"
+        ("prop", "a [[props]] entry")
     };
-    let allowed = if names.is_empty() {
-        format!("the name of {what} (this task has none)")
-    } else {
-        one_of(&names)
-    };
-    t.req(ctx, "prop", &allowed, |f, v| {
-        let s = crate::value::string(ctx, f, v, &allowed)?;
-        if names.contains(&s) {
-            Ok(s.to_owned())
-        } else {
-            Err(ctx.diag(
-                v.span(),
-                f,
-                format!("no {what} named {}", crate::value::quote(s)),
-                Some(allowed.clone()),
-            ))
-        }
-    })
+    name_ref(ctx, t, "prop", &names, what)
 }
 
 fn criterion(
