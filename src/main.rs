@@ -46,8 +46,14 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
-    /// Validate a task file (and compose its scene) without running it.
+    /// Validate a task file (the parser, the JSON Schema, and composing its scene) without
+    /// running it.
     Check { task: PathBuf },
+    /// Print the task file's JSON Schema (or write it to --out).
+    Schema {
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Solve IK targets from a task's initial pose (reachability). Exit 0 only if all converged.
     Ik {
         task: PathBuf,
@@ -353,8 +359,23 @@ fn real_main() -> Result<bool> {
             }
             Ok(result.success)
         }
+        Command::Schema { out } => {
+            let text = wbhold_task::schema::json_schema_text();
+            match out {
+                Some(path) => {
+                    std::fs::write(&path, text)
+                        .with_context(|| format!("writing {}", path.display()))?;
+                    println!("wrote {}", path.display());
+                }
+                None => print!("{text}"),
+            }
+            Ok(true)
+        }
         Command::Check { task } => {
             let parsed = wbhold_task::parse_task_file(&task)?;
+            let src = std::fs::read_to_string(&task)
+                .with_context(|| format!("reading {}", task.display()))?;
+            wbhold_task::check_schema(&src, &task)?;
             let assets = wbhold_sim::Assets::locate()?;
             wbhold_sim::build(&assets, &parsed)
                 .with_context(|| format!("composing the scene of {}", task.display()))?;

@@ -58,6 +58,13 @@ pub enum TaskError {
     /// The file was read but is not a valid task file.
     #[error("{0}")]
     Invalid(Box<Diagnostic>),
+    /// The file does not validate against the JSON Schema (`at`: a JSON pointer to the value).
+    #[error("{}: {at}: {message} (JSON Schema, schemas/task.schema.json)", path.display())]
+    Schema {
+        path: PathBuf,
+        at: String,
+        message: String,
+    },
 }
 
 impl TaskError {
@@ -65,7 +72,7 @@ impl TaskError {
     pub fn diagnostic(&self) -> Option<&Diagnostic> {
         match self {
             TaskError::Invalid(d) => Some(d),
-            TaskError::Io { .. } => None,
+            TaskError::Io { .. } | TaskError::Schema { .. } => None,
         }
     }
 }

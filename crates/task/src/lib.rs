@@ -19,6 +19,7 @@
 
 mod error;
 mod parse;
+pub mod schema;
 mod value;
 
 use std::path::Path;
@@ -42,6 +43,30 @@ pub fn parse_task_file(path: &Path) -> Result<TaskFile, TaskError> {
 /// Validate task-file source text. `path` is only used in error messages.
 pub fn parse_task_str(src: &str, path: &Path) -> Result<TaskFile, TaskError> {
     parse::parse(src, path).map_err(TaskError::Invalid)
+}
+
+/// Validates task-file source text against the JSON Schema ([`schema::json_schema`]). The
+/// parser ([`parse_task_str`]) is stricter and gives line and column; run it first.
+pub fn check_schema(src: &str, path: &Path) -> Result<(), TaskError> {
+    static VALIDATOR: std::sync::OnceLock<Result<jsonschema::Validator, String>> =
+        std::sync::OnceLock::new();
+    let err = |at: &str, message: String| TaskError::Schema {
+        path: path.to_path_buf(),
+        at: at.to_string(),
+        message,
+    };
+    let validator = VALIDATOR
+        .get_or_init(|| {
+            jsonschema::validator_for(&schema::json_schema()).map_err(|e| e.to_string())
+        })
+        .as_ref()
+        .map_err(|e| err("", format!("the schema does not compile: {e}")))?;
+    let value: toml::Value = toml::from_str(src).map_err(|e| err("", e.to_string()))?;
+    let json = serde_json::to_value(&value).map_err(|e| err("", e.to_string()))?;
+    match validator.iter_errors(&json).next() {
+        None => Ok(()),
+        Some(e) => Err(err(&e.instance_path.to_string(), e.to_string())),
+    }
 }
 
 /// A validated task file.

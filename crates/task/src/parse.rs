@@ -16,24 +16,25 @@ use crate::{
     SimOptions, Step, TaskFile, TaskMeta, UpperController, WaitUntil, Walk, WalkUntil,
 };
 
-const ROOT_KEYS: &[&str] = &[
+pub(crate) const ROOT_KEYS: &[&str] = &[
     "task", "robot", "sim", "objects", "props", "steps", "success",
 ];
-const TASK_KEYS: &[&str] = &["name", "description"];
-const ROBOT_KEYS: &[&str] = &[
+pub(crate) const TASK_KEYS: &[&str] = &["name", "description"];
+pub(crate) const ROBOT_KEYS: &[&str] = &[
     "body",
     "end_effector",
     "base_pos",
     "base_yaw_deg",
     "upper_controller",
 ];
-const SIM_KEYS: &[&str] = &["timestep", "seed", "log_rate_hz"];
-const OBJECT_KEYS: &[&str] = &[
+pub(crate) const SIM_KEYS: &[&str] = &["timestep", "seed", "log_rate_hz"];
+pub(crate) const OBJECT_KEYS: &[&str] = &[
     "name", "shape", "size", "mass", "friction", "pos", "yaw_deg", "rgba",
 ];
 
-const ROBOT_BODIES: &[(&str, RobotBody)] = &[("g1_29dof", RobotBody::G1_29dof)];
-const END_EFFECTORS: &[(&str, EndEffector)] = &[("robotiq_2f85", EndEffector::Robotiq2f85)];
+pub(crate) const ROBOT_BODIES: &[(&str, RobotBody)] = &[("g1_29dof", RobotBody::G1_29dof)];
+pub(crate) const END_EFFECTORS: &[(&str, EndEffector)] =
+    &[("robotiq_2f85", EndEffector::Robotiq2f85)];
 
 const NAME_ALLOWED: &str = "a non-empty string of letters, digits, '_' and '-'";
 const POS_ALLOWED: &str = "an array of 3 finite numbers [x, y, z] (m)";
@@ -363,13 +364,13 @@ fn pos(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<[f64; 3]> {
 // ---------------------------------------------------------------- objects
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum ShapeTag {
+pub(crate) enum ShapeTag {
     Box,
     Cylinder,
     Sphere,
 }
 
-const SHAPES: &[(&str, ShapeTag)] = &[
+pub(crate) const SHAPES: &[(&str, ShapeTag)] = &[
     ("box", ShapeTag::Box),
     ("cylinder", ShapeTag::Cylinder),
     ("bottle", ShapeTag::Cylinder),
@@ -474,13 +475,13 @@ fn object(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<(ObjectSpec, Range<usize>)> {
 // ------------------------------------------------------------------ props
 
 /// One prop kind: its TOML name, the keys it accepts and its reader.
-struct PropKindDef {
-    name: &'static str,
-    keys: &'static [&'static str],
+pub(crate) struct PropKindDef {
+    pub(crate) name: &'static str,
+    pub(crate) keys: &'static [&'static str],
     parse: fn(&Ctx<'_>, &Table<'_, '_>) -> R<PropKind>,
 }
 
-const PROP_KINDS: &[PropKindDef] = &[
+pub(crate) const PROP_KINDS: &[PropKindDef] = &[
     PropKindDef {
         name: "table",
         keys: &["name", "kind", "size", "pos", "yaw_deg", "rgba"],
@@ -644,13 +645,13 @@ fn check_unique_names(ctx: &Ctx<'_>, mut names: Vec<NameUse>) -> R<()> {
 
 /// One step kind: its TOML name, the keys it accepts and its reader.
 /// To add a kind: add a [`Step`] variant, a reader and an entry here.
-struct StepKindDef {
-    name: &'static str,
-    keys: &'static [&'static str],
+pub(crate) struct StepKindDef {
+    pub(crate) name: &'static str,
+    pub(crate) keys: &'static [&'static str],
     parse: fn(&Ctx<'_>, &Table<'_, '_>, &[String]) -> R<Step>,
 }
 
-const STEP_KINDS: &[StepKindDef] = &[
+pub(crate) const STEP_KINDS: &[StepKindDef] = &[
     StepKindDef {
         name: "torso",
         keys: &["kind", "yaw", "roll", "pitch", "duration"],
@@ -1072,7 +1073,7 @@ fn step(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
 }
 
 /// `[[success]]` kinds and their keys.
-const CRITERIA: &[(&str, &[&str])] = &[
+pub(crate) const CRITERIA: &[(&str, &[&str])] = &[
     ("held", &["kind", "object"]),
     ("on", &["kind", "object", "prop"]),
     ("inside", &["kind", "object", "prop"]),

@@ -198,7 +198,13 @@ fn mutated_task_files_never_panic() {
             panic!("parser panicked on iteration {iter}; input:\n{src}");
         };
         match result {
-            Ok(_) => n_ok += 1,
+            Ok(_) => {
+                n_ok += 1;
+                // The JSON Schema accepts everything the parser accepts.
+                if let Err(e) = wbhold_task::check_schema(&src, Path::new("fuzz.toml")) {
+                    panic!("the parser accepts but the schema rejects ({e}):\n{src}");
+                }
+            }
             Err(TaskError::Invalid(d)) => {
                 n_err += 1;
                 let lines = src.split('\n').count();
@@ -211,7 +217,7 @@ fn mutated_task_files_never_panic() {
                     samples.push(d.to_string());
                 }
             }
-            Err(e @ TaskError::Io { .. }) => panic!("unexpected {e}"),
+            Err(e @ (TaskError::Io { .. } | TaskError::Schema { .. })) => panic!("unexpected {e}"),
         }
     }
     eprintln!(
