@@ -500,6 +500,14 @@ impl ArmDriver {
         }
     }
 
+    /// The commanded contact force of a running admittance press (N), if any.
+    pub fn press_target(&self) -> Option<f64> {
+        match &self.motion {
+            Motion::Press { adm, .. } => Some(adm.params.force),
+            _ => None,
+        }
+    }
+
     /// Writes this tick's references into the upper-body controller. Allocation-free.
     pub fn apply(&mut self, sim: &Sim, upper: &mut UpperBodyController) {
         let t = sim.time();

@@ -1,6 +1,7 @@
 //! Running a task: the simulation thread's loop, the MCAP log, the summary.
 use crate::manip::{ArmDriver, ArmFrame, SensorSum, WaistDriver};
 use crate::sequencer::{SeqState, Sequencer};
+use crate::summary::StepResult;
 use crate::summary::{ObjectPose, Summary};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -8,7 +9,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 use wbhold_control::Variant;
 use wbhold_control::{ControlError, StandConfig, WholeBody, place_robot};
-use wbhold_log::{Event, GeomShape, GeomVisual, Level, LogError, LogSetup, McapLogger};
+use wbhold_log::{
+    ContactForce, Event, GeomShape, GeomVisual, Level, LogError, LogSetup, LogStats, McapLogger,
+    PoseW, Tap,
+};
 use wbhold_policy::{Manifest, OnnxPolicy, Policy, PolicyDir, PolicyError, PolicyLegs};
 use wbhold_sim::scene::SceneOptions;
 use wbhold_sim::{Assets, GeomKind, Sim, SimError};
@@ -262,6 +266,15 @@ impl World {
         self.walking
     }
 
+    /// The walking velocity command (vx, vy, yaw rate); zero while the standing controller
+    /// has the legs.
+    pub fn walk_command(&self) -> [f64; 3] {
+        match self.walking {
+            Some(_) => self.velocity,
+            None => [0.0; 3],
+        }
+    }
+
     fn policy_legs(&mut self, name: PolicyName) -> Result<&mut PolicyLegs, RunError> {
         if let Some(i) = self.policies.iter().position(|(n, _)| *n == name) {
             return Ok(&mut self.policies[i].1);
@@ -429,6 +442,14 @@ fn log_setup(world: &World, task: &TaskFile, seed: u64) -> LogSetup {
         bodies,
         joints: sim.scalar_joint_names(),
         touch_sensors: touch_sensor_names(sim),
+        tracked_joints: world
+            .control
+            .upper
+            .group
+            .joints
+            .iter()
+            .map(|j| j.name.clone())
+            .collect(),
         geoms,
         metadata: vec![
             ("seed".into(), seed.to_string()),
@@ -451,6 +472,10 @@ struct LogIndex {
     joint_qpos: Vec<usize>,
     joint_dof: Vec<usize>,
     touch_adr: Vec<usize>,
+    /// qpos address of each tracked (upper-body controller) joint, in controller order.
+    tracked_qpos: Vec<usize>,
+    /// First dof of the floating base.
+    base_dof: usize,
 }
 
 impl LogIndex {
@@ -467,14 +492,22 @@ impl LogIndex {
             .iter()
             .map(|n| sim.sensor(n).map(|s| s.adr))
             .collect::<Result<_, _>>()?;
+        let tracked_qpos = setup
+            .tracked_joints
+            .iter()
+            .map(|n| sim.joint(n).map(|j| j.qpos))
+            .collect::<Result<_, _>>()?;
         Ok(LogIndex {
             joint_qpos,
             joint_dof,
             touch_adr,
+            tracked_qpos,
+            base_dof: sim.joint("floating_base_joint")?.dof,
         })
     }
 
-    fn fill(&self, sim: &Sim, snap: &mut wbhold_log::Snapshot) {
+    fn fill(&self, world: &mut World, snap: &mut wbhold_log::Snapshot) {
+        let sim = &world.sim;
         snap.time = sim.time();
         snap.body_pos.copy_from_slice(sim.body_xpos_all());
         snap.body_quat.copy_from_slice(sim.body_xquat_all());
@@ -487,6 +520,58 @@ impl LogIndex {
         let s = sim.sensordata();
         for (o, &a) in snap.touch.iter_mut().zip(&self.touch_adr) {
             *o = s[a];
+        }
+        // Base velocity in the heading frame: the free joint's linear velocity is in world
+        // coordinates, its angular velocity in the body's.
+        let b = self.base_dof;
+        let quat = sim.xquat(world.pelvis);
+        let r = wbhold_kin::mat_from_quat(quat);
+        let w_local = [v[b + 3], v[b + 4], v[b + 5]];
+        let yaw_rate = r[6] * w_local[0] + r[7] * w_local[1] + r[8] * w_local[2];
+        let yaw = r[3].atan2(r[0]);
+        let (sn, cs) = yaw.sin_cos();
+        snap.base_velocity = [
+            cs * v[b] + sn * v[b + 1],
+            -sn * v[b] + cs * v[b + 1],
+            yaw_rate,
+        ];
+        snap.base_command = world.walk_command();
+        let upper = &world.control.upper;
+        for ((e, &a), t) in snap
+            .tracking_error
+            .iter_mut()
+            .zip(&self.tracked_qpos)
+            .zip(&upper.target)
+        {
+            *e = t - q[a];
+        }
+        for (side, wf) in snap.wrist_force.iter_mut().enumerate() {
+            let arm = &world.arms[side];
+            *wf = match arm.press_target() {
+                Some(target) => [arm.press_force_filtered, target],
+                None => [
+                    world.zone_force(side, crate::manip::ArmFrame::Wrist),
+                    f64::NAN,
+                ],
+            };
+        }
+        snap.contacts.clear();
+        sim.for_each_contact_force(|pos, force| {
+            if snap.contacts.len() < wbhold_log::MAX_CONTACTS {
+                snap.contacts.push(ContactForce { pos, force });
+            }
+        });
+        let World {
+            sim, control, arms, ..
+        } = world;
+        for (side, arm) in arms.iter_mut().enumerate() {
+            snap.ik_targets[side] = arm
+                .reference_pose(sim, &control.upper, crate::manip::ArmFrame::Pinch)
+                .ok()
+                .map(|p| PoseW {
+                    pos: p.pos,
+                    quat: wbhold_kin::quat_from_mat(&p.rot),
+                });
         }
     }
 }
@@ -522,121 +607,225 @@ pub fn utc_stamp(secs: u64) -> String {
     )
 }
 
+/// The loop of a run, one pass at a time: the world, its MCAP log and its sequencer. Used by
+/// [`run_task`] (as fast as possible) and by `wbhold serve` (paced, steered from outside).
+pub struct Runner {
+    pub world: World,
+    pub logger: McapLogger,
+    pub seq: Sequencer,
+    index: LogIndex,
+    cmd: Vec<f64>,
+    log_every: u64,
+    /// Ticks since the world was built.
+    pub tick: u64,
+    one_second: u64,
+    pub pelvis0: [f64; 3],
+    pelvis_at_1s: Option<[f64; 3]>,
+    /// Largest horizontal pelvis displacement from its position at t = 1 s (m).
+    pub max_drift: f64,
+    pub fell: bool,
+}
+
+/// What a finished [`Runner`] leaves behind.
+pub struct RunEnd {
+    pub world: World,
+    pub results: Vec<StepResult>,
+    pub stats: LogStats,
+    pub pelvis0: [f64; 3],
+    pub max_drift: f64,
+    pub fell: bool,
+}
+
+impl Runner {
+    /// Builds the world of `task`, opens the MCAP log (with `tap`, if any, seeing every
+    /// message) and readies the task's steps.
+    pub fn new(
+        task: &TaskFile,
+        seed: u64,
+        mcap_path: &Path,
+        tap: Option<Box<dyn Tap>>,
+    ) -> Result<Runner, RunError> {
+        let assets = Assets::locate()?;
+        let world = World::new(&assets, task)?;
+        let setup = log_setup(&world, task, seed);
+        let index = LogIndex::new(&world.sim, &setup)?;
+        let logger = McapLogger::create_with_tap(mcap_path, setup, tap)?;
+        let dt = world.sim.timestep();
+        Ok(Runner {
+            cmd: vec![0.0; world.sim.nu()],
+            pelvis0: world.sim.xpos(world.pelvis),
+            world,
+            logger,
+            seq: Sequencer::new(&task.steps),
+            index,
+            log_every: ((1.0 / task.sim.log_rate_hz) / dt).round().max(1.0) as u64,
+            tick: 0,
+            one_second: (1.0 / dt).round() as u64,
+            pelvis_at_1s: None,
+            max_drift: 0.0,
+            fell: false,
+        })
+    }
+
+    /// Replaces the world with a fresh one of `task` (the same scene as the log's) and its
+    /// steps; the log goes on, its times continuing from where they were.
+    pub fn reset(&mut self, task: &TaskFile) -> Result<(), RunError> {
+        let assets = Assets::locate()?;
+        let world = World::new(&assets, task)?;
+        let setup = log_setup(&world, task, 0);
+        self.index = LogIndex::new(&world.sim, &setup)?;
+        self.cmd = vec![0.0; world.sim.nu()];
+        self.pelvis0 = world.sim.xpos(world.pelvis);
+        self.world = world;
+        self.seq = Sequencer::new(&task.steps);
+        self.tick = 0;
+        self.pelvis_at_1s = None;
+        self.max_drift = 0.0;
+        self.fell = false;
+        Ok(())
+    }
+
+    /// One pass of the loop: the sequencer, the stop request, one tick, logging, the fall
+    /// check. `Some(reason)` ends the loop (the running step has been ended for it).
+    /// `keep_standing`: once every step is done, keep ticking instead of completing.
+    pub fn step(
+        &mut self,
+        keep_standing: bool,
+        stop: bool,
+    ) -> Result<Option<StopReason>, RunError> {
+        match self.seq.update(&mut self.world, &mut self.logger)? {
+            SeqState::Running => {}
+            SeqState::Failed => return Ok(Some(StopReason::StepFailed)),
+            SeqState::Finished if keep_standing => {}
+            SeqState::Finished => return Ok(Some(StopReason::Completed)),
+        }
+        if stop {
+            self.seq
+                .abort(&self.world, &mut self.logger, "interrupted")?;
+            return Ok(Some(StopReason::Interrupted));
+        }
+        if let Err(e) = self.world.tick(&mut self.cmd) {
+            let reason = match e {
+                RunError::Sim(SimError::Unstable { reason, .. }) => StopReason::Unstable(reason),
+                other => return Err(other),
+            };
+            self.seq
+                .abort(&self.world, &mut self.logger, &reason.label())?;
+            return Ok(Some(reason));
+        }
+        self.tick += 1;
+        if self.tick.is_multiple_of(self.log_every) {
+            let mut snap = self.logger.snapshot_buffer();
+            self.index.fill(&mut self.world, &mut snap);
+            self.logger.log(snap)?;
+        }
+        let p = self.world.sim.xpos(self.world.pelvis);
+        if self.tick == self.one_second {
+            self.pelvis_at_1s = Some(p);
+        }
+        if let Some(p1) = self.pelvis_at_1s {
+            self.max_drift = self.max_drift.max((p[0] - p1[0]).hypot(p[1] - p1[1]));
+        }
+        if self.world.fallen() {
+            self.fell = true;
+            self.seq
+                .abort(&self.world, &mut self.logger, "the robot fell")?;
+            return Ok(Some(StopReason::Fell));
+        }
+        Ok(None)
+    }
+
+    /// Closes the log after the loop: an `error` event for a loop error (returned once the
+    /// file is closed), a `failure` event for any end but [`StopReason::Completed`].
+    pub fn finish(
+        self,
+        reason: &StopReason,
+        loop_result: Result<(), RunError>,
+    ) -> Result<RunEnd, RunError> {
+        let Runner {
+            world,
+            mut logger,
+            seq,
+            pelvis0,
+            max_drift,
+            fell,
+            ..
+        } = self;
+        let time = world.sim.time();
+        if let Err(e) = loop_result {
+            // Still close the log properly before reporting.
+            let _ = logger.event(Event {
+                time,
+                level: Level::Error,
+                name: "error".into(),
+                message: e.to_string(),
+            });
+            let _ = logger.finish();
+            return Err(e);
+        }
+        if *reason != StopReason::Completed {
+            logger.event(Event {
+                time,
+                level: Level::Error,
+                name: "failure".into(),
+                message: format!("run stopped: {}", reason.label()),
+            })?;
+        }
+        let stats = logger.finish()?;
+        Ok(RunEnd {
+            world,
+            results: seq.results,
+            stats,
+            pelvis0,
+            max_drift,
+            fell,
+        })
+    }
+}
+
 /// Runs a parsed task. The MCAP log is finalised on every path out of the loop.
 pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError> {
     let wall = Instant::now();
     let seed = opts.seed.unwrap_or(task.sim.seed);
-    let assets = Assets::locate()?;
-    let mut world = World::new(&assets, task)?;
     let mcap_path = opts
         .mcap
         .clone()
         .unwrap_or_else(|| default_mcap_path(&task.task.name));
-    let setup = log_setup(&world, task, seed);
-    let index = LogIndex::new(&world.sim, &setup)?;
-    let mut logger = McapLogger::create(&mcap_path, setup)?;
+    let mut runner = Runner::new(task, seed, &mcap_path, None)?;
 
-    let dt = world.sim.timestep();
+    let dt = runner.world.sim.timestep();
     let expected = opts.duration.unwrap_or_else(|| task.expected_duration());
     let cap_ticks = opts.duration.map(|d| (d / dt).round() as u64);
-    let log_every = ((1.0 / task.sim.log_rate_hz) / dt).round().max(1.0) as u64;
     let progress = make_progress(opts.progress, expected);
-
-    let mut seq = Sequencer::new(&task.steps);
-    let mut cmd = vec![0.0; world.sim.nu()];
     let mut reason = StopReason::Completed;
-    let pelvis0 = world.sim.xpos(world.pelvis);
-    let mut pelvis_at_1s = None;
-    let mut max_drift: f64 = 0.0;
-    let one_second = (1.0 / dt).round() as u64;
-    let mut fell = false;
 
-    let mut tick = 0u64;
     let loop_result: Result<(), RunError> = (|| {
         loop {
-            if cap_ticks.is_some_and(|c| tick >= c) {
-                seq.cut(&world, &mut logger)?;
+            if cap_ticks.is_some_and(|c| runner.tick >= c) {
+                runner.seq.cut(&runner.world, &mut runner.logger)?;
                 break;
             }
-            match seq.update(&mut world, &mut logger)? {
-                SeqState::Running => {}
-                SeqState::Failed => {
-                    reason = StopReason::StepFailed;
-                    break;
-                }
-                // With --duration longer than the steps, keep standing until it is reached.
-                SeqState::Finished if cap_ticks.is_some() => {}
-                SeqState::Finished => break,
-            }
-            if opts.stop.load(Ordering::Relaxed) {
-                reason = StopReason::Interrupted;
-                seq.abort(&world, &mut logger, "interrupted")?;
-                break;
-            }
-            if let Err(e) = world.tick(&mut cmd) {
-                reason = match e {
-                    RunError::Sim(SimError::Unstable { reason, .. }) => {
-                        StopReason::Unstable(reason)
-                    }
-                    other => return Err(other),
-                };
-                seq.abort(&world, &mut logger, &reason.label())?;
-                break;
-            }
-            tick += 1;
-            if tick.is_multiple_of(log_every) {
-                let mut snap = logger.snapshot_buffer();
-                index.fill(&world.sim, &mut snap);
-                logger.log(snap)?;
-            }
-            let p = world.sim.xpos(world.pelvis);
-            if tick == one_second {
-                pelvis_at_1s = Some(p);
-            }
-            if let Some(p1) = pelvis_at_1s {
-                max_drift = max_drift.max((p[0] - p1[0]).hypot(p[1] - p1[1]));
-            }
-            if world.fallen() {
-                fell = true;
-                reason = StopReason::Fell;
-                seq.abort(&world, &mut logger, "the robot fell")?;
+            // With --duration longer than the steps, keep standing until it is reached.
+            if let Some(r) = runner.step(cap_ticks.is_some(), opts.stop.load(Ordering::Relaxed))? {
+                reason = r;
                 break;
             }
             if let Some(pb) = &progress
-                && tick.is_multiple_of(100)
+                && runner.tick.is_multiple_of(100)
             {
-                pb.set_position(tick);
+                pb.set_position(runner.tick);
             }
         }
         Ok(())
     })();
 
-    let time = world.sim.time();
-    if let Err(e) = loop_result {
-        // Still close the log properly before reporting.
-        let _ = logger.event(Event {
-            time,
-            level: Level::Error,
-            name: "error".into(),
-            message: e.to_string(),
-        });
-        let _ = logger.finish();
-        return Err(e);
-    }
-    let ok = reason == StopReason::Completed;
-    if !ok {
-        logger.event(Event {
-            time,
-            level: Level::Error,
-            name: "failure".into(),
-            message: format!("run stopped: {}", reason.label()),
-        })?;
-    }
-    let stats = logger.finish()?;
+    let end = runner.finish(&reason, loop_result)?;
     if let Some(pb) = progress {
         pb.finish_and_clear();
     }
-
+    let world = &end.world;
+    let time = world.sim.time();
+    let ok = reason == StopReason::Completed;
     let objects = world
         .objects
         .iter()
@@ -654,16 +843,16 @@ pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError>
         sim_time_s: time,
         wall_time_s: wall_s,
         real_time_factor: if wall_s > 0.0 { time / wall_s } else { 0.0 },
-        fell,
-        success: ok && !fell,
+        fell: end.fell,
+        success: ok && !end.fell,
         stop_reason: reason.label(),
-        steps: seq.results,
+        steps: end.results,
         objects,
-        pelvis_start: pelvis0,
+        pelvis_start: end.pelvis0,
         pelvis_end: world.sim.xpos(world.pelvis),
-        max_pelvis_drift_m: max_drift,
-        mcap: stats.path.display().to_string(),
-        mcap_messages: stats.messages,
+        max_pelvis_drift_m: end.max_drift,
+        mcap: end.stats.path.display().to_string(),
+        mcap_messages: end.stats.messages,
     })
 }
 

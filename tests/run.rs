@@ -84,7 +84,18 @@ fn run_log_has_every_topic_with_monotonic_timestamps() {
     let s = run_task(&task, &o).unwrap();
     assert!(s.success);
     let topics = read_mcap(&mcap);
-    for t in ["/tf", "/scene", "/joint_states", "/touch", "/events"] {
+    for t in [
+        "/tf",
+        "/scene",
+        "/joint_states",
+        "/touch",
+        "/events",
+        "/contacts",
+        "/ik_targets",
+        "/base_velocity",
+        "/tracking_error",
+        "/wrist_force",
+    ] {
         let times = topics.get(t).unwrap_or_else(|| panic!("topic {t} missing"));
         assert!(!times.is_empty());
         assert!(

@@ -15,6 +15,14 @@
 //! | `/joint_states` | `foxglove.JointStates` | name, position, velocity, effort per joint |
 //! | `/touch` | JSON (`jsonschema` `wbhold.Touch`) | `{"time": s, "names": [...], "force": [...]}` |
 //! | `/events` | `foxglove.Log` | level, name = event name, message |
+//! | `/contacts` | `foxglove.SceneUpdate` | one entity `contacts` in `world`: an arrow per contact (force on geom 2) |
+//! | `/ik_targets` | `foxglove.PosesInFrame` | in `world`: the left and right pinch-site reference poses |
+//! | `/base_velocity` | JSON `wbhold.BaseVelocity` | `{"time", "measured": {vx, vy, yaw_rate}, "command": {...}}` |
+//! | `/tracking_error` | JSON `wbhold.TrackingError` | `{"time", "names", "error", "max_abs", "rms"}` (rad) |
+//! | `/wrist_force` | JSON `wbhold.WristForce` | `{"time", "left": {"force", "target"}, "right": {...}}` (N) |
+//!
+//! A [`Tap`] given to [`McapLogger::create_with_tap`] sees every message the writer thread
+//! writes (topic, time, encoded bytes), e.g. to stream them live.
 //!
 //! Every timestamp (log time, publish time and the in-message timestamps) is
 //! `epoch_ns + round(sim_time * 1e9)`, clamped so that it never decreases per stream.
@@ -29,6 +37,9 @@ use std::thread::JoinHandle;
 
 /// 2025-01-01T00:00:00Z in nanoseconds since the Unix epoch: the default origin of sim time.
 pub const DEFAULT_EPOCH_NS: u64 = 1_735_689_600_000_000_000;
+
+/// Most contacts a snapshot carries (more are left out of `/contacts`).
+pub const MAX_CONTACTS: usize = 64;
 
 /// Capacity of the bounded channel between the simulation thread and the writer thread.
 const CHANNEL_CAPACITY: usize = 64;
@@ -96,6 +107,8 @@ pub struct LogSetup {
     pub joints: Vec<String>,
     /// Touch sensor names (empty names become `touch_<index>`).
     pub touch_sensors: Vec<String>,
+    /// Joints whose reference tracking error is logged on `/tracking_error`.
+    pub tracked_joints: Vec<String>,
     pub geoms: Vec<GeomVisual>,
     /// Written as the MCAP metadata record `"wbhold"` (together with `task`).
     pub metadata: Vec<(String, String)>,
@@ -110,6 +123,7 @@ impl Default for LogSetup {
             bodies: vec!["world".to_string()],
             joints: Vec::new(),
             touch_sensors: Vec::new(),
+            tracked_joints: Vec::new(),
             geoms: Vec::new(),
             metadata: Vec::new(),
             epoch_ns: DEFAULT_EPOCH_NS,
@@ -130,6 +144,33 @@ pub struct Snapshot {
     pub joint_vel: Vec<f64>,
     pub joint_torque: Vec<f64>,
     pub touch: Vec<f64>,
+    /// Measured base velocity in the heading frame: vx, vy (m/s), yaw rate (rad/s).
+    pub base_velocity: [f64; 3],
+    /// Commanded walking velocity, same frame and units (zero while standing).
+    pub base_command: [f64; 3],
+    /// Reference minus measured position (rad), one per [`LogSetup::tracked_joints`].
+    pub tracking_error: Vec<f64>,
+    /// Per side (left, right): measured wrist press force and its target (N; NaN: none).
+    pub wrist_force: [[f64; 2]; 2],
+    /// Contacts with their world-frame force, at most [`MAX_CONTACTS`] (keep the buffer's
+    /// capacity: `clear` and `push`, so filling it allocates nothing).
+    pub contacts: Vec<ContactForce>,
+    /// IK targets (world): left and right pinch-site reference poses; `None`: not known.
+    pub ik_targets: [Option<PoseW>; 2],
+}
+
+/// One contact point and the force acting there (world frame, N).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ContactForce {
+    pub pos: [f64; 3],
+    pub force: [f64; 3],
+}
+
+/// A world-frame pose: position and orientation w, x, y, z.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseW {
+    pub pos: [f64; 3],
+    pub quat: [f64; 4],
 }
 
 /// Severity of an [`Event`] (maps to `foxglove.Log` INFO / WARNING / ERROR).
@@ -192,9 +233,34 @@ pub enum LogError {
     WriterGone,
 }
 
+// Snapshots travel by value: boxing them would allocate on the simulation thread per log call
+// (the pool recycles snapshots, not boxes); a 400-byte move through the channel is cheap.
+#[allow(clippy::large_enum_variant)]
 pub(crate) enum Msg {
     Snapshot(Snapshot),
     Event(Event),
+    TimeOffset(f64),
+}
+
+/// A channel of the log, as told to a [`Tap`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TapChannel {
+    pub topic: String,
+    /// `protobuf` or `json`.
+    pub message_encoding: String,
+    pub schema_name: String,
+    /// `protobuf` (a binary FileDescriptorSet) or `jsonschema`.
+    pub schema_encoding: String,
+    pub schema: Vec<u8>,
+}
+
+/// Sees every message as it is written (on the writer thread, so it must not block for
+/// long: a blocking tap stalls the log, and through its bounded queue the simulation).
+pub trait Tap: Send {
+    /// Called once, before any message, with every channel; `message`'s `channel` indexes it.
+    fn channels(&mut self, channels: &[TapChannel]);
+    /// One message: its channel, log time (ns since the Unix epoch) and encoded bytes.
+    fn message(&mut self, channel: usize, log_time_ns: u64, data: &[u8]);
 }
 
 /// Sizes every snapshot must have.
@@ -203,6 +269,7 @@ struct Dims {
     bodies: usize,
     joints: usize,
     touch: usize,
+    tracked: usize,
 }
 
 impl Dims {
@@ -215,6 +282,12 @@ impl Dims {
             joint_vel: vec![0.0; self.joints],
             joint_torque: vec![0.0; self.joints],
             touch: vec![0.0; self.touch],
+            base_velocity: [0.0; 3],
+            base_command: [0.0; 3],
+            tracking_error: vec![0.0; self.tracked],
+            wrist_force: [[0.0, f64::NAN]; 2],
+            contacts: Vec::with_capacity(MAX_CONTACTS),
+            ik_targets: [None; 2],
         }
     }
 
@@ -226,16 +299,27 @@ impl Dims {
         snap.joint_vel.resize(self.joints, 0.0);
         snap.joint_torque.resize(self.joints, 0.0);
         snap.touch.resize(self.touch, 0.0);
+        snap.tracking_error.resize(self.tracked, 0.0);
+        snap.contacts.clear();
+        snap.ik_targets = [None; 2];
     }
 
     fn check(&self, snap: &Snapshot) -> Result<(), LogError> {
-        let fields: [(&'static str, usize, usize); 6] = [
+        if snap.contacts.len() > MAX_CONTACTS {
+            return Err(LogError::SnapshotShape {
+                field: "contacts (at most)",
+                expected: MAX_CONTACTS,
+                got: snap.contacts.len(),
+            });
+        }
+        let fields: [(&'static str, usize, usize); 7] = [
             ("body_pos", self.bodies, snap.body_pos.len()),
             ("body_quat", self.bodies, snap.body_quat.len()),
             ("joint_pos", self.joints, snap.joint_pos.len()),
             ("joint_vel", self.joints, snap.joint_vel.len()),
             ("joint_torque", self.joints, snap.joint_torque.len()),
             ("touch", self.touch, snap.touch.len()),
+            ("tracking_error", self.tracked, snap.tracking_error.len()),
         ];
         for (field, expected, got) in fields {
             if expected != got {
@@ -279,12 +363,23 @@ impl McapLogger {
     /// the header, schemas, channels and the `"wbhold"` metadata record, and spawns the
     /// writer thread. `/scene` is written once, at the time of the first logged message.
     pub fn create(path: &Path, setup: LogSetup) -> Result<McapLogger, LogError> {
+        McapLogger::create_with_tap(path, setup, None)
+    }
+
+    /// [`McapLogger::create`] with a [`Tap`]: it is told the channels here (on the caller's
+    /// thread) and then sees every message the writer thread writes.
+    pub fn create_with_tap(
+        path: &Path,
+        setup: LogSetup,
+        tap: Option<Box<dyn Tap>>,
+    ) -> Result<McapLogger, LogError> {
         let dims = Dims {
             bodies: setup.bodies.len(),
             joints: setup.joints.len(),
             touch: setup.touch_sensors.len(),
+            tracked: setup.tracked_joints.len(),
         };
-        let state = writer::WriterState::open(path, setup)?;
+        let state = writer::WriterState::open(path, setup, tap)?;
         let (tx, rx) = mpsc::sync_channel::<Msg>(CHANNEL_CAPACITY);
         let (recycle_tx, recycled) = mpsc::sync_channel::<Snapshot>(RETURN_CAPACITY);
         let handle = std::thread::Builder::new()
@@ -331,6 +426,13 @@ impl McapLogger {
     pub fn log(&mut self, snap: Snapshot) -> Result<(), LogError> {
         self.dims.check(&snap)?;
         self.send(Msg::Snapshot(snap))
+    }
+
+    /// From now on, every message is stamped `epoch + offset + time` instead of
+    /// `epoch + time` (e.g. after a reset restarted simulation time at 0). Ordered with the
+    /// snapshots and events around it.
+    pub fn set_time_offset(&mut self, offset_s: f64) -> Result<(), LogError> {
+        self.send(Msg::TimeOffset(offset_s))
     }
 
     /// Queues an event for writing, after every snapshot logged before it.

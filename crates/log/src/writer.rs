@@ -9,13 +9,13 @@ use std::sync::mpsc::{Receiver, SyncSender};
 
 use foxglove::Encode;
 use foxglove::messages::{
-    FrameTransform, FrameTransforms, JointState, JointStates, Log, Quaternion, SceneUpdate,
-    Timestamp, Vector3, log::Level as FoxLevel,
+    ArrowPrimitive, Color, FrameTransform, FrameTransforms, JointState, JointStates, Log, Pose,
+    PosesInFrame, Quaternion, SceneEntity, SceneUpdate, Timestamp, Vector3, log::Level as FoxLevel,
 };
 use mcap::records::MessageHeader;
 
 use crate::scene::{self, WORLD_FRAME};
-use crate::{Event, Level, LogError, LogSetup, LogStats, Msg, Snapshot};
+use crate::{Event, Level, LogError, LogSetup, LogStats, Msg, Snapshot, Tap, TapChannel};
 
 /// Name of the MCAP metadata record holding the run description.
 pub(crate) const METADATA_NAME: &str = "wbhold";
@@ -32,7 +32,54 @@ const TOUCH_SCHEMA: &str = r#"{
   },
   "required": ["time", "names", "force"]
 }"#;
+const BASE_VELOCITY_SCHEMA: &str = r##"{
+  "title": "wbhold.BaseVelocity",
+  "description": "Pelvis velocity in its heading frame (x forward, y left) against the walking command",
+  "type": "object",
+  "properties": {
+    "time": {"type": "number", "description": "simulation time [s]"},
+    "measured": {"$ref": "#/$defs/twist"},
+    "command": {"$ref": "#/$defs/twist"}
+  },
+  "$defs": {"twist": {"type": "object", "properties": {
+    "vx": {"type": "number", "description": "[m/s]"},
+    "vy": {"type": "number", "description": "[m/s]"},
+    "yaw_rate": {"type": "number", "description": "[rad/s]"}}}},
+  "required": ["time", "measured", "command"]
+}"##;
+const TRACKING_ERROR_SCHEMA: &str = r##"{
+  "title": "wbhold.TrackingError",
+  "description": "Joint reference minus measured position; error[i] belongs to names[i]",
+  "type": "object",
+  "properties": {
+    "time": {"type": "number", "description": "simulation time [s]"},
+    "names": {"type": "array", "items": {"type": "string"}},
+    "error": {"type": "array", "items": {"type": "number"}, "description": "[rad]"},
+    "max_abs": {"type": "number", "description": "largest |error| [rad]"},
+    "rms": {"type": "number", "description": "root mean square of error [rad]"}
+  },
+  "required": ["time", "names", "error", "max_abs", "rms"]
+}"##;
+const WRIST_FORCE_SCHEMA: &str = r##"{
+  "title": "wbhold.WristForce",
+  "description": "Per arm: the measured press force of the wrist and its target (null when not pressing)",
+  "type": "object",
+  "properties": {
+    "time": {"type": "number", "description": "simulation time [s]"},
+    "left": {"$ref": "#/$defs/side"},
+    "right": {"$ref": "#/$defs/side"}
+  },
+  "$defs": {"side": {"type": "object", "properties": {
+    "force": {"type": ["number", "null"], "description": "[N]"},
+    "target": {"type": ["number", "null"], "description": "[N]"}}}},
+  "required": ["time", "left", "right"]
+}"##;
 const BUF_WRITER_CAPACITY: usize = 256 * 1024;
+/// Arrow length per newton of contact force on `/contacts` (m/N), and the longest arrow (m).
+const ARROW_M_PER_N: f64 = 0.002;
+const ARROW_MAX_M: f64 = 0.6;
+/// Number of [`Topic`]s.
+const TOPICS: usize = 10;
 
 #[derive(Debug, Clone, Copy)]
 enum Topic {
@@ -41,6 +88,11 @@ enum Topic {
     Joints = 2,
     Touch = 3,
     Events = 4,
+    Contacts = 5,
+    IkTargets = 6,
+    BaseVelocity = 7,
+    TrackingError = 8,
+    WristForce = 9,
 }
 
 pub(crate) struct WriterState {
@@ -48,12 +100,19 @@ pub(crate) struct WriterState {
     writer: mcap::Writer<BufWriter<File>>,
     epoch_ns: u64,
     /// MCAP channel id per [`Topic`].
-    channels: [u16; 5],
+    channels: [u16; TOPICS],
     /// Next sequence number per [`Topic`].
-    sequence: [u32; 5],
+    sequence: [u32; TOPICS],
     tf: FrameTransforms,
     joints: JointStates,
     log: Log,
+    contacts: SceneUpdate,
+    ik_targets: PosesInFrame,
+    /// JSON array of the tracked joint names, escaped once.
+    tracked_names_json: String,
+    /// Added to every time (s): see `McapLogger::set_time_offset`.
+    time_offset: f64,
+    tap: Option<Box<dyn Tap>>,
     /// Written (and then dropped) right before the first message.
     scene: Option<SceneUpdate>,
     /// JSON array of the touch sensor names, escaped once.
@@ -100,6 +159,28 @@ fn push_json_number(out: &mut String, v: f64) {
     }
 }
 
+/// The rotation taking +x to the unit vector `d` (foxglove arrows point along +x).
+fn x_axis_to(d: [f64; 3]) -> Quaternion {
+    // Half-way quaternion: (1 + x·d, x × d), normalised; opposite vectors turn about z.
+    let w = 1.0 + d[0];
+    let (x, y, z) = (0.0, -d[2], d[1]);
+    let n = (w * w + x * x + y * y + z * z).sqrt();
+    if n < 1e-9 {
+        return Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 1.0,
+            w: 0.0,
+        };
+    }
+    Quaternion {
+        x: x / n,
+        y: y / n,
+        z: z / n,
+        w: w / n,
+    }
+}
+
 fn encode<M: Encode>(msg: &M, what: &'static str, buf: &mut Vec<u8>) -> Result<(), LogError> {
     buf.clear();
     msg.encode(buf).map_err(|e| LogError::Encode {
@@ -111,7 +192,11 @@ fn encode<M: Encode>(msg: &M, what: &'static str, buf: &mut Vec<u8>) -> Result<(
 impl WriterState {
     /// Opens the file and writes header, schemas, channels and metadata (on the caller's
     /// thread, so that setup errors surface from `McapLogger::create`).
-    pub(crate) fn open(path: &Path, setup: LogSetup) -> Result<WriterState, LogError> {
+    pub(crate) fn open(
+        path: &Path,
+        setup: LogSetup,
+        mut tap: Option<Box<dyn Tap>>,
+    ) -> Result<WriterState, LogError> {
         let frames = scene::frame_names(&setup.bodies);
         let scene = scene::build_scene(&setup.geoms, &frames)?;
         let joint_names = scene::unique_names(&setup.joints, "joint");
@@ -121,6 +206,13 @@ impl WriterState {
                 what: "touch sensor names",
                 message: e.to_string(),
             })?;
+        let tracked_names_json =
+            serde_json::to_string(&scene::unique_names(&setup.tracked_joints, "joint")).map_err(
+                |e| LogError::Encode {
+                    what: "tracked joint names",
+                    message: e.to_string(),
+                },
+            )?;
 
         if let Some(parent) = path.parent()
             && !parent.as_os_str().is_empty()
@@ -142,30 +234,77 @@ impl WriterState {
             .create(BufWriter::with_capacity(BUF_WRITER_CAPACITY, file))
             .map_err(mcap_err(path))?;
 
-        let mut channels = [0u16; 5];
+        let mut channels = [0u16; TOPICS];
         let protobuf_schemas = [
             (Topic::Tf, "/tf", FrameTransforms::get_schema()),
             (Topic::Scene, "/scene", SceneUpdate::get_schema()),
             (Topic::Joints, "/joint_states", JointStates::get_schema()),
             (Topic::Events, "/events", Log::get_schema()),
+            (Topic::Contacts, "/contacts", SceneUpdate::get_schema()),
+            (Topic::IkTargets, "/ik_targets", PosesInFrame::get_schema()),
         ];
+        let mut described: Vec<(Topic, TapChannel)> = Vec::with_capacity(TOPICS);
         for (topic, name, schema) in protobuf_schemas {
             let schema = schema.ok_or_else(|| {
                 LogError::InvalidSetup(format!("foxglove provides no schema for {name}"))
             })?;
+            described.push((
+                topic,
+                TapChannel {
+                    topic: name.to_string(),
+                    message_encoding: "protobuf".to_string(),
+                    schema_name: schema.name.clone(),
+                    schema_encoding: schema.encoding.clone(),
+                    schema: schema.data.to_vec(),
+                },
+            ));
+        }
+        let json_schemas = [
+            (Topic::Touch, "/touch", TOUCH_SCHEMA_NAME, TOUCH_SCHEMA),
+            (
+                Topic::BaseVelocity,
+                "/base_velocity",
+                "wbhold.BaseVelocity",
+                BASE_VELOCITY_SCHEMA,
+            ),
+            (
+                Topic::TrackingError,
+                "/tracking_error",
+                "wbhold.TrackingError",
+                TRACKING_ERROR_SCHEMA,
+            ),
+            (
+                Topic::WristForce,
+                "/wrist_force",
+                "wbhold.WristForce",
+                WRIST_FORCE_SCHEMA,
+            ),
+        ];
+        for (topic, name, schema_name, schema) in json_schemas {
+            described.push((
+                topic,
+                TapChannel {
+                    topic: name.to_string(),
+                    message_encoding: "json".to_string(),
+                    schema_name: schema_name.to_string(),
+                    schema_encoding: "jsonschema".to_string(),
+                    schema: schema.as_bytes().to_vec(),
+                },
+            ));
+        }
+        described.sort_by_key(|(t, _)| *t as usize);
+        for (topic, c) in &described {
             let schema_id = writer
-                .add_schema(&schema.name, &schema.encoding, &schema.data)
+                .add_schema(&c.schema_name, &c.schema_encoding, &c.schema)
                 .map_err(mcap_err(path))?;
-            channels[topic as usize] = writer
-                .add_channel(schema_id, name, "protobuf", &BTreeMap::new())
+            channels[*topic as usize] = writer
+                .add_channel(schema_id, &c.topic, &c.message_encoding, &BTreeMap::new())
                 .map_err(mcap_err(path))?;
         }
-        let touch_schema = writer
-            .add_schema(TOUCH_SCHEMA_NAME, "jsonschema", TOUCH_SCHEMA.as_bytes())
-            .map_err(mcap_err(path))?;
-        channels[Topic::Touch as usize] = writer
-            .add_channel(touch_schema, "/touch", "json", &BTreeMap::new())
-            .map_err(mcap_err(path))?;
+        if let Some(tap) = tap.as_mut() {
+            let list: Vec<TapChannel> = described.into_iter().map(|(_, c)| c).collect();
+            tap.channels(&list);
+        }
 
         let mut metadata = BTreeMap::new();
         metadata.insert("task".to_string(), setup.task.clone());
@@ -207,10 +346,26 @@ impl WriterState {
             writer,
             epoch_ns: setup.epoch_ns,
             channels,
-            sequence: [0; 5],
+            sequence: [0; TOPICS],
             tf,
             joints,
             log: Log::default(),
+            contacts: SceneUpdate {
+                deletions: Vec::new(),
+                entities: vec![SceneEntity {
+                    frame_id: WORLD_FRAME.to_string(),
+                    id: "contacts".to_string(),
+                    ..Default::default()
+                }],
+            },
+            ik_targets: PosesInFrame {
+                timestamp: None,
+                frame_id: WORLD_FRAME.to_string(),
+                poses: Vec::new(),
+            },
+            tracked_names_json,
+            time_offset: 0.0,
+            tap,
             scene: Some(scene),
             touch_names_json,
             json: String::new(),
@@ -237,6 +392,11 @@ impl WriterState {
                     crate::recycle(&recycle, snap);
                 }
                 Msg::Event(ev) => self.write_event(&ev)?,
+                Msg::TimeOffset(offset) => {
+                    if offset.is_finite() {
+                        self.time_offset = offset;
+                    }
+                }
             }
         }
         drop(rx);
@@ -245,6 +405,7 @@ impl WriterState {
 
     /// `epoch_ns + round(time * 1e9)`, at least 1, and never below `last`.
     fn stamp(&self, time: f64, last: u64) -> u64 {
+        let time = time + self.time_offset;
         let offset = if time.is_finite() && time > 0.0 {
             // `as` saturates for huge values.
             (time * 1e9).round() as u64
@@ -265,7 +426,11 @@ impl WriterState {
         };
         self.writer
             .write_to_known_channel(&header, &self.buf)
-            .map_err(mcap_err(&self.path))
+            .map_err(mcap_err(&self.path))?;
+        if let Some(tap) = self.tap.as_mut() {
+            tap.message(i, log_time, &self.buf);
+        }
+        Ok(())
     }
 
     fn ensure_scene(&mut self, ns: u64) -> Result<(), LogError> {
@@ -335,8 +500,136 @@ impl WriterState {
         self.buf.extend_from_slice(self.json.as_bytes());
         self.write_buf(Topic::Touch, ns)?;
 
+        self.write_extras(snap, ns)?;
         self.snapshots += 1;
         Ok(())
+    }
+
+    /// `/contacts`, `/ik_targets`, `/base_velocity`, `/tracking_error`, `/wrist_force`.
+    fn write_extras(&mut self, snap: &Snapshot, ns: u64) -> Result<(), LogError> {
+        let ts = Some(timestamp(ns));
+        if let Some(entity) = self.contacts.entities.first_mut() {
+            entity.timestamp = ts;
+            entity.arrows.clear();
+            for c in &snap.contacts {
+                let f = c.force;
+                let n = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+                if !(n.is_finite() && n > 1e-6) {
+                    continue;
+                }
+                let len = (n * ARROW_M_PER_N).min(ARROW_MAX_M);
+                let head = (len / 3.0).min(0.03);
+                entity.arrows.push(ArrowPrimitive {
+                    pose: Some(Pose {
+                        position: Some(Vector3 {
+                            x: c.pos[0],
+                            y: c.pos[1],
+                            z: c.pos[2],
+                        }),
+                        orientation: Some(x_axis_to([f[0] / n, f[1] / n, f[2] / n])),
+                    }),
+                    shaft_length: len - head,
+                    shaft_diameter: 0.008,
+                    head_length: head,
+                    head_diameter: 0.02,
+                    color: Some(Color {
+                        r: 1.0,
+                        g: 0.35,
+                        b: 0.1,
+                        a: 1.0,
+                    }),
+                });
+            }
+        }
+        encode(&self.contacts, "/contacts", &mut self.buf)?;
+        self.write_buf(Topic::Contacts, ns)?;
+
+        self.ik_targets.timestamp = ts;
+        self.ik_targets.poses.clear();
+        for p in snap.ik_targets.iter().flatten() {
+            self.ik_targets.poses.push(Pose {
+                position: Some(Vector3 {
+                    x: p.pos[0],
+                    y: p.pos[1],
+                    z: p.pos[2],
+                }),
+                orientation: Some(Quaternion {
+                    x: p.quat[1],
+                    y: p.quat[2],
+                    z: p.quat[3],
+                    w: p.quat[0],
+                }),
+            });
+        }
+        encode(&self.ik_targets, "/ik_targets", &mut self.buf)?;
+        self.write_buf(Topic::IkTargets, ns)?;
+
+        self.json.clear();
+        self.json.push_str("{\"time\":");
+        push_json_number(&mut self.json, snap.time);
+        for (key, v) in [
+            ("measured", snap.base_velocity),
+            ("command", snap.base_command),
+        ] {
+            let _ = write!(self.json, ",\"{key}\":{{\"vx\":");
+            push_json_number(&mut self.json, v[0]);
+            self.json.push_str(",\"vy\":");
+            push_json_number(&mut self.json, v[1]);
+            self.json.push_str(",\"yaw_rate\":");
+            push_json_number(&mut self.json, v[2]);
+            self.json.push('}');
+        }
+        self.json.push('}');
+        self.write_json(Topic::BaseVelocity, ns)?;
+
+        self.json.clear();
+        self.json.push_str("{\"time\":");
+        push_json_number(&mut self.json, snap.time);
+        self.json.push_str(",\"names\":");
+        self.json.push_str(&self.tracked_names_json);
+        self.json.push_str(",\"error\":[");
+        let (mut max_abs, mut sq) = (0.0f64, 0.0);
+        for (i, e) in snap.tracking_error.iter().enumerate() {
+            if i > 0 {
+                self.json.push(',');
+            }
+            push_json_number(&mut self.json, *e);
+            max_abs = max_abs.max(e.abs());
+            sq += e * e;
+        }
+        let rms = if snap.tracking_error.is_empty() {
+            0.0
+        } else {
+            (sq / snap.tracking_error.len() as f64).sqrt()
+        };
+        self.json.push_str("],\"max_abs\":");
+        push_json_number(&mut self.json, max_abs);
+        self.json.push_str(",\"rms\":");
+        push_json_number(&mut self.json, rms);
+        self.json.push('}');
+        self.write_json(Topic::TrackingError, ns)?;
+
+        self.json.clear();
+        self.json.push_str("{\"time\":");
+        push_json_number(&mut self.json, snap.time);
+        for (key, [force, target]) in [
+            ("left", snap.wrist_force[0]),
+            ("right", snap.wrist_force[1]),
+        ] {
+            let _ = write!(self.json, ",\"{key}\":{{\"force\":");
+            push_json_number(&mut self.json, force);
+            self.json.push_str(",\"target\":");
+            push_json_number(&mut self.json, target);
+            self.json.push('}');
+        }
+        self.json.push('}');
+        self.write_json(Topic::WristForce, ns)
+    }
+
+    fn write_json(&mut self, topic: Topic, ns: u64) -> Result<(), LogError> {
+        self.buf.clear();
+        self.buf.extend_from_slice(self.json.as_bytes());
+        self.write_buf(topic, ns)
     }
 
     fn write_event(&mut self, ev: &Event) -> Result<(), LogError> {

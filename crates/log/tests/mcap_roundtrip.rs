@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{DT, T0, TOPICS};
+use common::{DT, PER_SNAPSHOT, T0, TOPICS};
 use foxglove::messages::{FrameTransforms, JointStates, Log, SceneUpdate, log::Level as FoxLevel};
 use prost::Message as _;
 use wbhold_log::{DEFAULT_EPOCH_NS, LogError, McapLogger, Snapshot};
@@ -33,7 +33,7 @@ fn full_run_round_trips() {
     let bytes = std::fs::read(&path).expect("read file");
 
     // LogStats.
-    let expected_messages = (3 * SNAPSHOTS + 1 + EVENTS) as u64;
+    let expected_messages = (PER_SNAPSHOT * SNAPSHOTS + 1 + EVENTS) as u64;
     assert_eq!(stats.path, path);
     assert_eq!(stats.snapshots, SNAPSHOTS as u64);
     assert_eq!(stats.events, EVENTS as u64);
@@ -46,7 +46,7 @@ fn full_run_round_trips() {
         .expect("summary present");
     let st = summary.stats.as_ref().expect("statistics");
     assert_eq!(st.message_count, expected_messages);
-    assert_eq!(st.channel_count, 5);
+    assert_eq!(st.channel_count as usize, TOPICS.len());
     assert_eq!(st.metadata_count, 1);
     assert!(st.chunk_count >= 1);
     assert_eq!(summary.chunk_indexes.len(), st.chunk_count as usize);
@@ -70,6 +70,11 @@ fn full_run_round_trips() {
             "/joint_states" => ("protobuf", "foxglove.JointStates"),
             "/events" => ("protobuf", "foxglove.Log"),
             "/touch" => ("json", "wbhold.Touch"),
+            "/contacts" => ("protobuf", "foxglove.SceneUpdate"),
+            "/ik_targets" => ("protobuf", "foxglove.PosesInFrame"),
+            "/base_velocity" => ("json", "wbhold.BaseVelocity"),
+            "/tracking_error" => ("json", "wbhold.TrackingError"),
+            "/wrist_force" => ("json", "wbhold.WristForce"),
             other => panic!("unexpected topic {other}"),
         };
         assert_eq!(ch.message_encoding, enc, "{}", ch.topic);
@@ -126,14 +131,21 @@ fn full_run_round_trips() {
         "scene at the first snapshot's time"
     );
     assert_eq!(order[0], "/scene", "scene comes first");
-    // The "slip" event follows snapshot 100's three messages and precedes snapshot 101's.
+    // The "slip" event follows snapshot 100's messages and precedes snapshot 101's.
     let event_positions: Vec<usize> = order
         .iter()
         .enumerate()
         .filter(|(_, t)| *t == "/events")
         .map(|(i, _)| i)
         .collect();
-    assert_eq!(event_positions, [1 + 3, 1 + 3 * 101 + 1, 1 + 3 * 200 + 2]);
+    assert_eq!(
+        event_positions,
+        [
+            1 + PER_SNAPSHOT,
+            1 + PER_SNAPSHOT * 101 + 1,
+            1 + PER_SNAPSHOT * 200 + 2
+        ]
+    );
 
     // /tf decodes with prost and round-trips the values.
     let mut expected = Snapshot {
@@ -144,6 +156,7 @@ fn full_run_round_trips() {
         joint_torque: vec![0.0; 2],
         touch: vec![0.0; 2],
         time: 0.0,
+        ..Default::default()
     };
     common::fill(&mut expected, 150);
     let tf = FrameTransforms::decode(&msgs["/tf"][150].2[..]).expect("decode /tf");
@@ -276,7 +289,7 @@ fn python_validator_accepts_the_log() {
     assert_eq!(report["ok"], serde_json::json!(true));
     assert_eq!(
         report["messages"],
-        serde_json::json!(3 * SNAPSHOTS + 1 + EVENTS)
+        serde_json::json!(PER_SNAPSHOT * SNAPSHOTS + 1 + EVENTS)
     );
     assert_eq!(report["topics"]["/tf"], serde_json::json!(SNAPSHOTS));
     assert_eq!(report["topics"]["/events"], serde_json::json!(EVENTS));
@@ -325,8 +338,8 @@ fn drop_without_finish_still_writes_a_valid_file() {
         .expect("summary readable")
         .expect("summary present");
     let st = summary.stats.expect("statistics");
-    // 50 snapshots x 3 topics + scene + the one event logged after snapshot 0.
-    assert_eq!(st.message_count, 50 * 3 + 1 + 1);
+    // 50 snapshots x their topics + scene + the one event logged after snapshot 0.
+    assert_eq!(st.message_count, (50 * PER_SNAPSHOT + 1 + 1) as u64);
     let (msgs, _) = common::read_messages(&bytes);
     assert_eq!(
         msgs["/tf"].len(),
@@ -350,7 +363,10 @@ fn panic_unwinding_still_writes_a_valid_file() {
     let summary = mcap::Summary::read(&bytes)
         .expect("summary readable")
         .expect("summary present");
-    assert_eq!(summary.stats.expect("statistics").message_count, 30 * 3 + 1);
+    assert_eq!(
+        summary.stats.expect("statistics").message_count,
+        (30 * PER_SNAPSHOT + 1) as u64
+    );
 }
 
 #[test]
@@ -445,7 +461,7 @@ fn loggers_run_in_parallel() {
     for (i, h) in handles.into_iter().enumerate() {
         let stats = h.join().expect("thread");
         assert_eq!(stats.snapshots, (100 + i) as u64);
-        assert_eq!(stats.messages, (3 * (100 + i) + 1) as u64);
+        assert_eq!(stats.messages, (PER_SNAPSHOT * (100 + i) + 1) as u64);
     }
 }
 

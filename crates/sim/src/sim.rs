@@ -169,6 +169,21 @@ impl Sim {
             .collect()
     }
 
+    /// Calls `f(pos, force)` for every current contact: its world position and the contact
+    /// force on the second geom in world coordinates (N). Allocation-free (for logging).
+    pub fn for_each_contact_force(&self, mut f: impl FnMut([f64; 3], [f64; 3])) {
+        for (i, c) in self.data.contact().iter().enumerate() {
+            let Ok(l) = self.data.try_contact_force(i) else {
+                continue;
+            };
+            // contact_force is in the contact frame, whose rows are the normal and tangents.
+            let r = &c.frame;
+            let w: [f64; 3] =
+                std::array::from_fn(|k| l[0] * r[k] + l[1] * r[3 + k] + l[2] * r[6 + k]);
+            f(c.pos, w);
+        }
+    }
+
     // ---- stepping ----
     /// Recomputes everything derived from the current state (mj_forward).
     pub fn forward(&mut self) {

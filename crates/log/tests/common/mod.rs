@@ -9,7 +9,20 @@ use wbhold_log::{Event, GeomShape, GeomVisual, Level, LogSetup, McapLogger, Snap
 pub const DT: f64 = 0.002;
 pub const T0: f64 = 0.001;
 
-pub const TOPICS: [&str; 5] = ["/tf", "/scene", "/joint_states", "/touch", "/events"];
+pub const TOPICS: [&str; 10] = [
+    "/tf",
+    "/scene",
+    "/joint_states",
+    "/touch",
+    "/events",
+    "/contacts",
+    "/ik_targets",
+    "/base_velocity",
+    "/tracking_error",
+    "/wrist_force",
+];
+/// Messages written per snapshot (every topic but /scene and /events).
+pub const PER_SNAPSHOT: usize = 8;
 
 /// A fresh path under the cargo target tmpdir (removed first if it exists).
 pub fn tmp_path(name: &str) -> PathBuf {
