@@ -9,6 +9,7 @@ pub mod primitive;
 pub mod report;
 pub mod run;
 pub mod sequencer;
+pub mod serve;
 pub mod shard;
 pub mod summary;
 

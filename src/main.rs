@@ -38,6 +38,24 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run a task live: paced to real time, streamed to Foxglove over WebSocket, recorded to
+    /// MCAP, steered from Foxglove (Teleop panel on /cmd_vel, services). Stops on Ctrl-C/SIGTERM.
+    Serve {
+        /// Task file (default: the robot standing on an open floor).
+        task: Option<PathBuf>,
+        /// WebSocket port (0 picks a free one).
+        #[arg(long, default_value_t = 8765)]
+        port: u16,
+        /// Address to bind.
+        #[arg(long, default_value = "127.0.0.1")]
+        host: String,
+        /// Simulated seconds per wall-clock second.
+        #[arg(long, default_value_t = 1.0)]
+        rate: f64,
+        /// MCAP log path (default: runs/<task>-<UTC time>.mcap).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Validate a task file (and compose its scene) without running it.
     Check { task: PathBuf },
     /// Solve IK targets from a task's initial pose (reachability). Exit 0 only if all converged.
@@ -251,6 +269,39 @@ fn real_main() -> Result<bool> {
                     .with_context(|| format!("writing {}", path.display()))?;
             }
             Ok(result.success)
+        }
+        Command::Serve {
+            task,
+            port,
+            host,
+            rate,
+            out,
+        } => {
+            let stop = Arc::new(AtomicBool::new(false));
+            for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+                signal_hook::flag::register(sig, stop.clone())
+                    .context("installing the signal handler")?;
+            }
+            let opts = wbhold::serve::ServeOptions {
+                task_path: task,
+                host,
+                port,
+                rate,
+                mcap: out,
+                stop,
+            };
+            let serve =
+                wbhold::serve::Serve::start(opts.clone()).context("starting `wbhold serve`")?;
+            println!(
+                "wbhold serve: listening on ws://{}:{} (open it in Foxglove; Ctrl-C stops)",
+                opts.host,
+                serve.port()
+            );
+            use std::io::Write as _;
+            std::io::stdout().flush().ok();
+            let summary = serve.run().context("serving")?;
+            print!("{}", summary.render());
+            Ok(true)
         }
         Command::Check { task } => {
             let parsed = wbhold_task::parse_task_file(&task)?;
