@@ -488,3 +488,116 @@ fn public_types_are_send() {
     assert_send::<LogError>();
     assert_send::<wbhold_log::LogSetup>();
 }
+
+/// Records what a tap sees.
+#[derive(Clone, Default)]
+struct Recorder(std::sync::Arc<std::sync::Mutex<(Vec<String>, Vec<(usize, u64, Vec<u8>)>)>>);
+
+impl wbhold_log::Tap for Recorder {
+    fn channels(&mut self, channels: &[wbhold_log::TapChannel]) {
+        let mut g = self.0.lock().expect("lock");
+        g.0 = channels.iter().map(|c| c.topic.clone()).collect();
+    }
+    fn message(&mut self, channel: usize, log_time_ns: u64, data: &[u8]) {
+        let mut g = self.0.lock().expect("lock");
+        g.1.push((channel, log_time_ns, data.to_vec()));
+    }
+}
+
+#[test]
+fn tap_sees_every_message_and_the_new_topics_carry_the_snapshot() {
+    use foxglove::messages::PosesInFrame;
+    let path = common::tmp_path("tap.mcap");
+    let mut setup = common::setup();
+    setup.tracked_joints = vec!["hip".into(), "knee".into()];
+    let rec = Recorder::default();
+    let mut logger =
+        McapLogger::create_with_tap(&path, setup, Some(Box::new(rec.clone()))).expect("create");
+    for k in 0..20 {
+        if k == 10 {
+            // After a reset sim time restarts at 0; the offset keeps log times increasing.
+            logger.set_time_offset(5.0).expect("offset");
+        }
+        let mut snap = logger.snapshot_buffer();
+        common::fill(&mut snap, k);
+        if k >= 10 {
+            snap.time = 0.01 * (k - 10) as f64;
+        }
+        snap.base_velocity = [0.4, -0.1, 0.2];
+        snap.base_command = [0.5, 0.0, 0.0];
+        snap.tracking_error = vec![0.03, -0.04];
+        snap.wrist_force = [[4.5, 5.0], [0.25, f64::NAN]];
+        snap.contacts.push(wbhold_log::ContactForce {
+            pos: [0.1, 0.2, 0.0],
+            force: [0.0, 0.0, 100.0],
+        });
+        snap.ik_targets[0] = Some(wbhold_log::PoseW {
+            pos: [0.3, 0.2, 0.9],
+            quat: [1.0, 0.0, 0.0, 0.0],
+        });
+        logger.log(snap).expect("log");
+    }
+    let stats = logger.finish().expect("finish");
+    let bytes = std::fs::read(&path).expect("read");
+    let (msgs, order) = common::read_messages(&bytes);
+
+    // The tap saw the channels in a fixed order and exactly the file's messages.
+    let g = rec.0.lock().expect("lock");
+    let mut topics = g.0.clone();
+    topics.sort_unstable();
+    let mut want = TOPICS.to_vec();
+    want.sort_unstable();
+    assert_eq!(topics, want);
+    assert_eq!(g.1.len() as u64, stats.messages);
+    let tapped: Vec<&str> = g.1.iter().map(|(c, _, _)| g.0[*c].as_str()).collect();
+    assert_eq!(tapped, order.iter().map(String::as_str).collect::<Vec<_>>());
+    let file_tf: Vec<u64> = msgs["/tf"].iter().map(|m| m.0).collect();
+    let tap_tf: Vec<u64> =
+        g.1.iter()
+            .filter(|(c, _, _)| g.0[*c] == "/tf")
+            .map(|m| m.1)
+            .collect();
+    assert_eq!(file_tf, tap_tf);
+    assert_eq!(
+        msgs["/tf"][10].0,
+        ns(5.0),
+        "offset + the restarted sim time"
+    );
+    assert!(file_tf.windows(2).all(|w| w[0] < w[1]));
+
+    let j = |t: &str, i: usize| -> serde_json::Value {
+        serde_json::from_slice(&msgs[t][i].2).expect("JSON")
+    };
+    let bv = j("/base_velocity", 3);
+    assert_eq!(bv["measured"]["vx"], 0.4);
+    assert_eq!(bv["command"]["vx"], 0.5);
+    let te = j("/tracking_error", 3);
+    assert_eq!(te["names"], serde_json::json!(["hip", "knee"]));
+    assert_eq!(te["max_abs"], 0.04);
+    assert!((te["rms"].as_f64().expect("rms") - 0.035355).abs() < 1e-5);
+    let wf = j("/wrist_force", 3);
+    assert_eq!(wf["left"]["target"], 5.0);
+    assert!(wf["right"]["target"].is_null(), "NaN target is null");
+
+    let contacts = SceneUpdate::decode(&msgs["/contacts"][3].2[..]).expect("contacts");
+    let arrows = &contacts.entities[0].arrows;
+    assert_eq!(arrows.len(), 1);
+    let a = &arrows[0];
+    assert!(
+        ((a.shaft_length + a.head_length) - 0.2).abs() < 1e-9,
+        "2 mm/N"
+    );
+    let q = a
+        .pose
+        .as_ref()
+        .and_then(|p| p.orientation)
+        .expect("orientation");
+    // +x turned onto +z: a quarter turn about -y.
+    assert!((q.w - 0.5f64.sqrt()).abs() < 1e-9 && (q.y + 0.5f64.sqrt()).abs() < 1e-9);
+    let poses = PosesInFrame::decode(&msgs["/ik_targets"][3].2[..]).expect("poses");
+    assert_eq!(poses.frame_id, "world");
+    assert_eq!(poses.poses.len(), 1, "only the known target");
+    let logged: Vec<&str> = TOPICS.iter().copied().filter(|t| *t != "/events").collect();
+    let (ok, out) = common::run_validator(&path, &["--expect-topics", &logged.join(",")]);
+    assert!(ok, "validator rejected {}:\n{out}", path.display());
+}
