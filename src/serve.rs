@@ -37,6 +37,8 @@ const COMMAND_CAPACITY: usize = 64;
 const LIVE_CAPACITY: usize = 512;
 /// Per-client message backlog of the SDK's server (messages; the oldest are dropped).
 const CLIENT_BACKLOG: usize = 1024;
+/// How long stopping waits for the server's connections to close.
+const SHUTDOWN_WAIT: Duration = Duration::from_secs(2);
 /// Largest walking command accepted from clients (|vx| m/s, |vy| m/s, |yaw rate| rad/s).
 const MAX_COMMAND: [f64; 3] = [1.5, 1.0, 2.0];
 /// Served when no task is given: the robot standing on an open floor.
@@ -933,7 +935,21 @@ impl Serve {
             let _ = f.join();
         }
         if let Some(s) = server {
-            s.stop().wait_blocking();
+            // Bounded: a client that stopped reading can keep its connection task busy.
+            let shutdown = s.stop();
+            let (done_tx, done_rx) = mpsc::channel();
+            let waiter = std::thread::Builder::new()
+                .name("wbhold-ws-stop".into())
+                .spawn(move || {
+                    shutdown.wait_blocking();
+                    let _ = done_tx.send(());
+                });
+            if waiter.is_ok() && done_rx.recv_timeout(SHUTDOWN_WAIT).is_err() {
+                eprintln!(
+                    "wbhold serve: a client did not disconnect within {} s; leaving it",
+                    SHUTDOWN_WAIT.as_secs()
+                );
+            }
         }
         let end = end?;
         Ok(ServeSummary {

@@ -647,3 +647,37 @@ fn sigterm_stops_the_daemon_with_a_valid_mcap() {
         );
     }
 }
+
+#[test]
+fn a_stalled_client_holds_up_neither_the_simulation_nor_other_clients() {
+    let d = Daemon::start("serve_stalled", 1.0);
+    let mut stalled = Client::connect(d.port);
+    stalled.subscribe(&[
+        "/scene",
+        "/tf",
+        "/joint_states",
+        "/touch",
+        "/contacts",
+        "/tracking_error",
+    ]);
+    // From here on `stalled` never reads: its socket buffers and the server's queue for it
+    // fill up (the 12 MB /scene alone fills the socket).
+    let mut good = Client::connect(d.port);
+    good.subscribe(&["/tf"]);
+    let got = collect(&mut good, |m| m.len() >= 501);
+    let span = secs(got[got.len() - 1].log_time - got[0].log_time);
+    let rate = (got.len() - 1) as f64 / span;
+    eprintln!("/tf to the other client while one stalls: {rate:.1} Hz over {span:.2} s of sim");
+    assert!((70.0..=130.0).contains(&rate), "/tf at {rate} Hz");
+    let (summary, mcap) = d.stop();
+    eprintln!("{}", summary.render());
+    drop(stalled);
+    // The log misses nothing: one /tf per 10 ms of simulated time.
+    let counts = check_mcap(&mcap);
+    let tf = counts.get("/tf").copied().unwrap_or(0) as f64;
+    assert!(
+        (tf - summary.sim_time_s * 100.0).abs() <= 2.0,
+        "{tf} /tf messages for {} s",
+        summary.sim_time_s
+    );
+}
