@@ -916,9 +916,13 @@ impl Serve {
         })();
 
         let sim_time = offset + self.runner.world.sim.time();
-        if result.is_ok() {
-            let _ = self.note(Level::Info, "serve", "stopped".into());
-        }
+        let result = result.and_then(|()| {
+            // A step still running ends here (failed: it was cut off).
+            self.runner
+                .seq
+                .abort(&self.runner.world, &mut self.runner.logger, "serve stopped")?;
+            self.note(Level::Info, "serve", "stopped".into())
+        });
         let Serve {
             runner,
             server,

@@ -486,8 +486,10 @@ fn garbage_from_a_client_changes_nothing_and_services_work() {
         m.iter()
             .any(|r| r.topic == "/tf" && secs(r.log_time.saturating_sub(last)) > 0.5)
     });
-    let call = good.call("/reset", "{}");
-    assert_eq!(good.answer(call).expect("reset")["ok"], true);
+    for service in ["/stand", "/start_task", "/reset"] {
+        let call = good.call(service, "{}");
+        assert_eq!(good.answer(call).expect(service)["ok"], true);
+    }
     let call = good.call("/set_walk", r#"{"vx": 0.0, "vy": 0.0, "yaw_rate": 0.0}"#);
     assert_eq!(good.answer(call).expect("set_walk")["ok"], true);
     let done = collect(&mut good, |m| {
