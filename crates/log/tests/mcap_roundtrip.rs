@@ -489,9 +489,12 @@ fn public_types_are_send() {
     assert_send::<wbhold_log::LogSetup>();
 }
 
+/// What a tap saw: channel topics, and (channel, log time, bytes) per message.
+type Seen = (Vec<String>, Vec<(usize, u64, Vec<u8>)>);
+
 /// Records what a tap sees.
 #[derive(Clone, Default)]
-struct Recorder(std::sync::Arc<std::sync::Mutex<(Vec<String>, Vec<(usize, u64, Vec<u8>)>)>>);
+struct Recorder(std::sync::Arc<std::sync::Mutex<Seen>>);
 
 impl wbhold_log::Tap for Recorder {
     fn channels(&mut self, channels: &[wbhold_log::TapChannel]) {
