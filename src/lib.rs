@@ -14,6 +14,7 @@ pub mod report;
 pub mod run;
 pub mod seeds;
 pub mod sequencer;
+pub mod serve;
 pub mod shard;
 pub mod summary;
 

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{DT, T0, TOPICS};
+use common::{DT, PER_SNAPSHOT, T0, TOPICS};
 use foxglove::messages::{FrameTransforms, JointStates, Log, SceneUpdate, log::Level as FoxLevel};
 use prost::Message as _;
 use wbhold_log::{DEFAULT_EPOCH_NS, LogError, McapLogger, Snapshot};
@@ -33,7 +33,7 @@ fn full_run_round_trips() {
     let bytes = std::fs::read(&path).expect("read file");
 
     // LogStats.
-    let expected_messages = (3 * SNAPSHOTS + 1 + EVENTS) as u64;
+    let expected_messages = (PER_SNAPSHOT * SNAPSHOTS + 1 + EVENTS) as u64;
     assert_eq!(stats.path, path);
     assert_eq!(stats.snapshots, SNAPSHOTS as u64);
     assert_eq!(stats.events, EVENTS as u64);
@@ -46,7 +46,7 @@ fn full_run_round_trips() {
         .expect("summary present");
     let st = summary.stats.as_ref().expect("statistics");
     assert_eq!(st.message_count, expected_messages);
-    assert_eq!(st.channel_count, 5);
+    assert_eq!(st.channel_count as usize, TOPICS.len());
     assert_eq!(st.metadata_count, 1);
     assert!(st.chunk_count >= 1);
     assert_eq!(summary.chunk_indexes.len(), st.chunk_count as usize);
@@ -70,6 +70,11 @@ fn full_run_round_trips() {
             "/joint_states" => ("protobuf", "foxglove.JointStates"),
             "/events" => ("protobuf", "foxglove.Log"),
             "/touch" => ("json", "wbhold.Touch"),
+            "/contacts" => ("protobuf", "foxglove.SceneUpdate"),
+            "/ik_targets" => ("protobuf", "foxglove.PosesInFrame"),
+            "/base_velocity" => ("json", "wbhold.BaseVelocity"),
+            "/tracking_error" => ("json", "wbhold.TrackingError"),
+            "/wrist_force" => ("json", "wbhold.WristForce"),
             other => panic!("unexpected topic {other}"),
         };
         assert_eq!(ch.message_encoding, enc, "{}", ch.topic);
@@ -126,14 +131,21 @@ fn full_run_round_trips() {
         "scene at the first snapshot's time"
     );
     assert_eq!(order[0], "/scene", "scene comes first");
-    // The "slip" event follows snapshot 100's three messages and precedes snapshot 101's.
+    // The "slip" event follows snapshot 100's messages and precedes snapshot 101's.
     let event_positions: Vec<usize> = order
         .iter()
         .enumerate()
         .filter(|(_, t)| *t == "/events")
         .map(|(i, _)| i)
         .collect();
-    assert_eq!(event_positions, [1 + 3, 1 + 3 * 101 + 1, 1 + 3 * 200 + 2]);
+    assert_eq!(
+        event_positions,
+        [
+            1 + PER_SNAPSHOT,
+            1 + PER_SNAPSHOT * 101 + 1,
+            1 + PER_SNAPSHOT * 200 + 2
+        ]
+    );
 
     // /tf decodes with prost and round-trips the values.
     let mut expected = Snapshot {
@@ -144,6 +156,7 @@ fn full_run_round_trips() {
         joint_torque: vec![0.0; 2],
         touch: vec![0.0; 2],
         time: 0.0,
+        ..Default::default()
     };
     common::fill(&mut expected, 150);
     let tf = FrameTransforms::decode(&msgs["/tf"][150].2[..]).expect("decode /tf");
@@ -276,7 +289,7 @@ fn python_validator_accepts_the_log() {
     assert_eq!(report["ok"], serde_json::json!(true));
     assert_eq!(
         report["messages"],
-        serde_json::json!(3 * SNAPSHOTS + 1 + EVENTS)
+        serde_json::json!(PER_SNAPSHOT * SNAPSHOTS + 1 + EVENTS)
     );
     assert_eq!(report["topics"]["/tf"], serde_json::json!(SNAPSHOTS));
     assert_eq!(report["topics"]["/events"], serde_json::json!(EVENTS));
@@ -325,8 +338,8 @@ fn drop_without_finish_still_writes_a_valid_file() {
         .expect("summary readable")
         .expect("summary present");
     let st = summary.stats.expect("statistics");
-    // 50 snapshots x 3 topics + scene + the one event logged after snapshot 0.
-    assert_eq!(st.message_count, 50 * 3 + 1 + 1);
+    // 50 snapshots x their topics + scene + the one event logged after snapshot 0.
+    assert_eq!(st.message_count, (50 * PER_SNAPSHOT + 1 + 1) as u64);
     let (msgs, _) = common::read_messages(&bytes);
     assert_eq!(
         msgs["/tf"].len(),
@@ -350,7 +363,10 @@ fn panic_unwinding_still_writes_a_valid_file() {
     let summary = mcap::Summary::read(&bytes)
         .expect("summary readable")
         .expect("summary present");
-    assert_eq!(summary.stats.expect("statistics").message_count, 30 * 3 + 1);
+    assert_eq!(
+        summary.stats.expect("statistics").message_count,
+        (30 * PER_SNAPSHOT + 1) as u64
+    );
 }
 
 #[test]
@@ -445,7 +461,7 @@ fn loggers_run_in_parallel() {
     for (i, h) in handles.into_iter().enumerate() {
         let stats = h.join().expect("thread");
         assert_eq!(stats.snapshots, (100 + i) as u64);
-        assert_eq!(stats.messages, (3 * (100 + i) + 1) as u64);
+        assert_eq!(stats.messages, (PER_SNAPSHOT * (100 + i) + 1) as u64);
     }
 }
 
@@ -471,4 +487,120 @@ fn public_types_are_send() {
     assert_send::<Snapshot>();
     assert_send::<LogError>();
     assert_send::<wbhold_log::LogSetup>();
+}
+
+/// What a tap saw: channel topics, and (channel, log time, bytes) per message.
+type Seen = (Vec<String>, Vec<(usize, u64, Vec<u8>)>);
+
+/// Records what a tap sees.
+#[derive(Clone, Default)]
+struct Recorder(std::sync::Arc<std::sync::Mutex<Seen>>);
+
+impl wbhold_log::Tap for Recorder {
+    fn channels(&mut self, channels: &[wbhold_log::TapChannel]) {
+        let mut g = self.0.lock().expect("lock");
+        g.0 = channels.iter().map(|c| c.topic.clone()).collect();
+    }
+    fn message(&mut self, channel: usize, log_time_ns: u64, data: &[u8]) {
+        let mut g = self.0.lock().expect("lock");
+        g.1.push((channel, log_time_ns, data.to_vec()));
+    }
+}
+
+#[test]
+fn tap_sees_every_message_and_the_new_topics_carry_the_snapshot() {
+    use foxglove::messages::PosesInFrame;
+    let path = common::tmp_path("tap.mcap");
+    let mut setup = common::setup();
+    setup.tracked_joints = vec!["hip".into(), "knee".into()];
+    let rec = Recorder::default();
+    let mut logger =
+        McapLogger::create_with_tap(&path, setup, Some(Box::new(rec.clone()))).expect("create");
+    for k in 0..20 {
+        if k == 10 {
+            // After a reset sim time restarts at 0; the offset keeps log times increasing.
+            logger.set_time_offset(5.0).expect("offset");
+        }
+        let mut snap = logger.snapshot_buffer();
+        common::fill(&mut snap, k);
+        if k >= 10 {
+            snap.time = 0.01 * (k - 10) as f64;
+        }
+        snap.base_velocity = [0.4, -0.1, 0.2];
+        snap.base_command = [0.5, 0.0, 0.0];
+        snap.tracking_error = vec![0.03, -0.04];
+        snap.wrist_force = [[4.5, 5.0], [0.25, f64::NAN]];
+        snap.contacts.push(wbhold_log::ContactForce {
+            pos: [0.1, 0.2, 0.0],
+            force: [0.0, 0.0, 100.0],
+        });
+        snap.ik_targets[0] = Some(wbhold_log::PoseW {
+            pos: [0.3, 0.2, 0.9],
+            quat: [1.0, 0.0, 0.0, 0.0],
+        });
+        logger.log(snap).expect("log");
+    }
+    let stats = logger.finish().expect("finish");
+    let bytes = std::fs::read(&path).expect("read");
+    let (msgs, order) = common::read_messages(&bytes);
+
+    // The tap saw the channels in a fixed order and exactly the file's messages.
+    let g = rec.0.lock().expect("lock");
+    let mut topics = g.0.clone();
+    topics.sort_unstable();
+    let mut want = TOPICS.to_vec();
+    want.sort_unstable();
+    assert_eq!(topics, want);
+    assert_eq!(g.1.len() as u64, stats.messages);
+    let tapped: Vec<&str> = g.1.iter().map(|(c, _, _)| g.0[*c].as_str()).collect();
+    assert_eq!(tapped, order.iter().map(String::as_str).collect::<Vec<_>>());
+    let file_tf: Vec<u64> = msgs["/tf"].iter().map(|m| m.0).collect();
+    let tap_tf: Vec<u64> =
+        g.1.iter()
+            .filter(|(c, _, _)| g.0[*c] == "/tf")
+            .map(|m| m.1)
+            .collect();
+    assert_eq!(file_tf, tap_tf);
+    assert_eq!(
+        msgs["/tf"][10].0,
+        ns(5.0),
+        "offset + the restarted sim time"
+    );
+    assert!(file_tf.windows(2).all(|w| w[0] < w[1]));
+
+    let j = |t: &str, i: usize| -> serde_json::Value {
+        serde_json::from_slice(&msgs[t][i].2).expect("JSON")
+    };
+    let bv = j("/base_velocity", 3);
+    assert_eq!(bv["measured"]["vx"], 0.4);
+    assert_eq!(bv["command"]["vx"], 0.5);
+    let te = j("/tracking_error", 3);
+    assert_eq!(te["names"], serde_json::json!(["hip", "knee"]));
+    assert_eq!(te["max_abs"], 0.04);
+    assert!((te["rms"].as_f64().expect("rms") - 0.035355).abs() < 1e-5);
+    let wf = j("/wrist_force", 3);
+    assert_eq!(wf["left"]["target"], 5.0);
+    assert!(wf["right"]["target"].is_null(), "NaN target is null");
+
+    let contacts = SceneUpdate::decode(&msgs["/contacts"][3].2[..]).expect("contacts");
+    let arrows = &contacts.entities[0].arrows;
+    assert_eq!(arrows.len(), 1);
+    let a = &arrows[0];
+    assert!(
+        ((a.shaft_length + a.head_length) - 0.2).abs() < 1e-9,
+        "2 mm/N"
+    );
+    let q = a
+        .pose
+        .as_ref()
+        .and_then(|p| p.orientation)
+        .expect("orientation");
+    // +x turned onto +z: a quarter turn about -y.
+    assert!((q.w - 0.5f64.sqrt()).abs() < 1e-9 && (q.y + 0.5f64.sqrt()).abs() < 1e-9);
+    let poses = PosesInFrame::decode(&msgs["/ik_targets"][3].2[..]).expect("poses");
+    assert_eq!(poses.frame_id, "world");
+    assert_eq!(poses.poses.len(), 1, "only the known target");
+    let logged: Vec<&str> = TOPICS.iter().copied().filter(|t| *t != "/events").collect();
+    let (ok, out) = common::run_validator(&path, &["--expect-topics", &logged.join(",")]);
+    assert!(ok, "validator rejected {}:\n{out}", path.display());
 }
