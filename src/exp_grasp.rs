@@ -11,7 +11,7 @@
 use crate::primitive::{self, GraspParams, PlaceParams, Primitive, Progress, Strategy};
 use crate::report::{PlotSpec, Report, md_table};
 use crate::run::{RunError, World};
-use crate::shard::{Shard, check_coverage, reason_suffix, run_jobs};
+use crate::shard::{Shard, join_shards, reason_suffix, run_jobs};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -241,7 +241,14 @@ pub fn reason_class(reason: &str) -> &'static str {
         .unwrap_or("other")
 }
 
-pub fn fnv1a(bytes: &[u8]) -> u64 {
+/// A hash of a parsed task's content (experiments record it so shards of different scenes
+/// do not merge).
+pub fn task_fingerprint(task: &TaskFile) -> Result<String, RunError> {
+    let json = serde_json::to_string(task).map_err(|e| RunError::Io(format!("task: {e}")))?;
+    Ok(format!("{:016x}", fnv1a(json.as_bytes())))
+}
+
+fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
         (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
     })
@@ -279,10 +286,9 @@ fn setup(task: &TaskFile, pose_x: [f64; 2], pose_y: [f64; 2]) -> Result<Setup, R
                 task.task.name, place.grasp.object
             ))
         })?;
-    let json = serde_json::to_string(task).map_err(|e| RunError::Io(format!("task: {e}")))?;
     let scene = SceneRecord {
         task: task.task.name.clone(),
-        fingerprint: format!("{:016x}", fnv1a(json.as_bytes())),
+        fingerprint: task_fingerprint(task)?,
         object: place.grasp.object.clone(),
         arm: wbhold_control::SIDES[place.grasp.arm.index()].to_string(),
         place_target: place.target,
@@ -710,16 +716,16 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<GraspPlaceResults, RunError
             .map(|j| format!("{} {} g trial {}", j.strategy.as_str(), j.weight_g, j.trial))
             .unwrap_or_default()
     };
-    check_coverage(
+    let trials = join_shards(
         all.len(),
         parts
-            .iter()
-            .flat_map(|(name, p)| p.trials.iter().map(move |t| (name.as_str(), t.job))),
+            .into_iter()
+            .map(|(name, p)| (name, p.trials))
+            .collect(),
+        |t: &TrialRecord| t.job,
         describe,
     )
     .map_err(RunError::Unsupported)?;
-    let mut trials: Vec<TrialRecord> = parts.into_iter().flat_map(|(_, p)| p.trials).collect();
-    trials.sort_by_key(|t| t.job);
     let res = GraspPlaceResults {
         experiment: EXPERIMENT.into(),
         format: FORMAT,

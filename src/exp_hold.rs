@@ -10,12 +10,12 @@
 //! cap distance (later steps dropped). The distance is the pelvis's horizontal path length during
 //! that walk until the hold monitor reports the object dropped (a hold that never forms, or
 //! breaks before the walk, scores 0 m). Capped: the walk reached the cap with the object held.
-use crate::exp_grasp::{csv_field, fnv1a, trial_xy};
+use crate::exp_grasp::{csv_field, task_fingerprint, trial_xy};
 use crate::holds::HoldKind;
 use crate::report::{PlotSpec, Report, md_table};
 use crate::run::{RunError, World};
 use crate::sequencer::{SeqState, Sequencer};
-use crate::shard::{Shard, check_coverage, reason_suffix, run_jobs};
+use crate::shard::{Shard, join_shards, reason_suffix, run_jobs};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use wbhold_sim::{Assets, SimError};
@@ -399,11 +399,6 @@ fn rows(c: &ConfigRecord, trials: &[TrialRecord]) -> Vec<Row> {
     out
 }
 
-fn fingerprint(task: &TaskFile) -> Result<String, RunError> {
-    let json = serde_json::to_string(task).map_err(|e| RunError::Io(format!("task: {e}")))?;
-    Ok(format!("{:016x}", fnv1a(json.as_bytes())))
-}
-
 fn validate(o: &HoldWalkOptions) -> Result<(), RunError> {
     let bad = |m: &str| Err(RunError::Unsupported(m.into()));
     if o.trials == 0 {
@@ -454,7 +449,7 @@ pub fn hold_walk(
         force_n: o.force,
         seed: o.seed,
         task: task_name.into(),
-        fingerprint: fingerprint(task)?,
+        fingerprint: task_fingerprint(task)?,
         jitter_m: JITTER,
         fig7_weight_g: o.fig7_weight_g,
     };
@@ -577,16 +572,16 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<HoldWalkResults, RunError> 
             })
             .unwrap_or_default()
     };
-    check_coverage(
+    let trials = join_shards(
         all.len(),
         parts
-            .iter()
-            .flat_map(|(name, p)| p.trials.iter().map(move |t| (name.as_str(), t.job))),
+            .into_iter()
+            .map(|(name, p)| (name, p.trials))
+            .collect(),
+        |t: &TrialRecord| t.job,
         describe,
     )
     .map_err(RunError::Unsupported)?;
-    let mut trials: Vec<TrialRecord> = parts.into_iter().flat_map(|(_, p)| p.trials).collect();
-    trials.sort_by_key(|t| t.job);
     let res = HoldWalkResults {
         experiment: EXPERIMENT.into(),
         format: FORMAT,

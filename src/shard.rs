@@ -84,6 +84,27 @@ pub fn reason_suffix(reason: &Option<String>) -> String {
         .unwrap_or_default()
 }
 
+/// Joins the records of several shards (`(source, records)`): every job of `0..total` exactly
+/// once (see [`check_coverage`]), returned in job order.
+pub fn join_shards<T>(
+    total: usize,
+    parts: Vec<(String, Vec<T>)>,
+    job: impl Fn(&T) -> usize,
+    describe: impl Fn(usize) -> String,
+) -> Result<Vec<T>, String> {
+    let job = &job;
+    check_coverage(
+        total,
+        parts
+            .iter()
+            .flat_map(|(name, ts)| ts.iter().map(move |t| (name.as_str(), job(t)))),
+        describe,
+    )?;
+    let mut all: Vec<T> = parts.into_iter().flat_map(|(_, ts)| ts).collect();
+    all.sort_by_key(|t| job(t));
+    Ok(all)
+}
+
 /// Checks that the jobs found in several sources (`(source, job index)`) are exactly
 /// `0..total`, each once. The error names a duplicate (and both of its sources), or the
 /// missing jobs, with `describe` giving a job's meaning.
