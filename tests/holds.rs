@@ -6,25 +6,13 @@ use wbhold::manip::ArmFrame;
 use wbhold::primitive::{HoldParams, Primitive, Progress, Strategy, wrist_torso_hold};
 use wbhold::sequencer::SeqState;
 
-/// A 0.5 kg box on a small stand just in front of the torso's left half.
-const WRIST_SCENE: &str = r#"
-[task]
-name = "wrist_hold"
-[[props]]
-name = "stand"
-kind = "block"
-size = [0.03, 0.04, 0.01]
-pos = [0.125, 0.05, 0.85]
-[[objects]]
-name = "box"
-shape = "box"
-size = [0.03, 0.04, 0.06]
-mass = 0.5
-pos = [0.125, 0.05, 0.92]
-[[steps]]
-kind = "hold"
-duration = 1.0
-"#;
+/// The box scene with one hold step.
+fn wrist_scene() -> String {
+    format!(
+        "{}[[steps]]\nkind = \"hold\"\nduration = 1.0\n",
+        common::WRIST_BOX_SCENE
+    )
+}
 
 fn hold_world(src: &str) -> World {
     let task = wbhold_task::parse_task_str(src, std::path::Path::new("w.toml")).unwrap();
@@ -38,7 +26,7 @@ fn hold_world(src: &str) -> World {
 
 #[test]
 fn wrist_torso_hold_admittance_settles_at_five_newtons_on_a_static_contact() {
-    let mut world = hold_world(WRIST_SCENE);
+    let mut world = hold_world(&wrist_scene());
     let stages = wrist_torso_hold(&mut world, &HoldParams::new("box", 0, Strategy::Force)).unwrap();
     let mut prim = Primitive::new("wrist_torso_hold", stages);
     assert_eq!(common::drive(&mut world, &mut prim, 15.0), Progress::Done);
@@ -63,7 +51,7 @@ fn wrist_torso_hold_admittance_settles_at_five_newtons_on_a_static_contact() {
 
 #[test]
 fn a_hold_on_an_object_far_from_the_torso_fails_with_the_reason() {
-    let src = WRIST_SCENE.replace("pos = [0.125, 0.05, 0.92]", "pos = [0.40, 0.05, 0.92]");
+    let src = wrist_scene().replace("pos = [0.125, 0.05, 0.92]", "pos = [0.40, 0.05, 0.92]");
     let mut world = hold_world(&src);
     let err = match wrist_torso_hold(&mut world, &HoldParams::new("box", 0, Strategy::Force)) {
         Ok(_) => panic!("a box 0.4 m ahead was accepted for a wrist-torso hold"),

@@ -3,22 +3,8 @@ mod common;
 use wbhold::primitive::body_yaw;
 use wbhold::sequencer::SeqState;
 
-/// A 0.5 kg box on a small stand just in front of the torso's left half (as in
-/// tasks/wrist_hold.toml), held, the torso turned, then released.
-const SRC: &str = r#"
-[task]
-name = "steps"
-[[props]]
-name = "stand"
-kind = "block"
-size = [0.03, 0.04, 0.01]
-pos = [0.125, 0.05, 0.85]
-[[objects]]
-name = "box"
-shape = "box"
-size = [0.03, 0.04, 0.06]
-mass = 0.5
-pos = [0.125, 0.05, 0.92]
+/// The box scene's steps: held, the torso turned, then released.
+const STEPS: &str = r#"
 [[steps]]
 kind = "stand"
 duration = 0.3
@@ -45,7 +31,8 @@ duration = 5.0
 
 #[test]
 fn the_torso_turns_with_a_hold_then_the_release_lets_the_object_go() {
-    let task = wbhold_task::parse_task_str(SRC, std::path::Path::new("steps.toml")).unwrap();
+    let src = format!("{}{STEPS}", common::WRIST_BOX_SCENE);
+    let task = wbhold_task::parse_task_str(&src, std::path::Path::new("steps.toml")).unwrap();
     let (state, seq, world, events) = common::run_steps(&task, 40.0);
     assert_eq!(state, SeqState::Finished, "{:?}", seq.results);
     // The waist turned (torso yaw relative to the pelvis).
@@ -73,7 +60,7 @@ fn the_torso_turns_with_a_hold_then_the_release_lets_the_object_go() {
 
 #[test]
 fn releasing_an_object_that_is_not_held_fails_naming_it() {
-    let src = SRC.replace(
+    let src = format!("{}{STEPS}", common::WRIST_BOX_SCENE).replace(
         "[[steps]]\nkind = \"wrist_torso_hold\"\nobject = \"box\"\narm = \"left\"\n",
         "",
     );

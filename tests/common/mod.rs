@@ -143,3 +143,21 @@ pub fn run_steps(
     };
     (state, seq, world, events)
 }
+
+/// A 0.5 kg box on a small stand just in front of the torso's left half (as in
+/// tasks/wrist_hold.toml), without steps: tests append theirs.
+pub const WRIST_BOX_SCENE: &str = r#"
+[task]
+name = "wrist_box"
+[[props]]
+name = "stand"
+kind = "block"
+size = [0.03, 0.04, 0.01]
+pos = [0.125, 0.05, 0.85]
+[[objects]]
+name = "box"
+shape = "box"
+size = [0.03, 0.04, 0.06]
+mass = 0.5
+pos = [0.125, 0.05, 0.92]
+"#;
