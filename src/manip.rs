@@ -220,17 +220,7 @@ impl ArmDriver {
         let home = std::array::from_fn(|i| upper.target[map[i]]);
         let posture = PostureTask::new(&cfg).with_cost(1e-3).map_err(err)?;
         let damping = DampingTask::new(&cfg, 1e-4).map_err(err)?;
-        // No collision model in the IK: keep the upper arm from rolling into the torso.
-        let sign = if side == 0 { 1.0 } else { -1.0 };
-        let roll = names[1];
-        let (lo, hi) = if sign > 0.0 {
-            (SHOULDER_ROLL_CLEARANCE, f64::INFINITY)
-        } else {
-            (f64::NEG_INFINITY, -SHOULDER_ROLL_CLEARANCE)
-        };
-        let limit = ConfigurationLimit::new(&cfg)
-            .with_range(roll, lo, hi)
-            .map_err(err)?;
+        let limit = roll_limit(&cfg, side, SHOULDER_ROLL_CLEARANCE).map_err(err)?;
         let ik = IkSolver::new(&cfg);
         Ok(ArmDriver {
             side,
@@ -250,6 +240,14 @@ impl ArmDriver {
             sites,
             home,
         })
+    }
+
+    /// Keep the shoulder rolled out by at least `outward` rad in the IK (default
+    /// [`SHOULDER_ROLL_CLEARANCE`]): holds the elbow out while the wrist goes around an object
+    /// beside the torso.
+    pub fn set_roll_floor(&mut self, outward: f64) -> Result<(), PlanError> {
+        self.limit = roll_limit(&self.cfg, self.side, outward).map_err(ik_err)?;
+        Ok(())
     }
 
     fn frame(&self, f: ArmFrame) -> Frame {
@@ -562,6 +560,23 @@ impl ArmDriver {
             upper.target_acc[c] = self.qdd[i];
         }
     }
+}
+
+/// The IK's joint limits of an arm with its shoulder roll kept `outward` rad or more away
+/// from the torso. No collision model in the IK: this keeps the upper arm from rolling into
+/// the torso.
+fn roll_limit(
+    cfg: &Configuration,
+    side: usize,
+    outward: f64,
+) -> Result<ConfigurationLimit, wbhold_kin::IkError> {
+    let roll = arm_joints(side)[1];
+    let (lo, hi) = if side == 0 {
+        (outward, f64::INFINITY)
+    } else {
+        (f64::NEG_INFINITY, -outward)
+    };
+    ConfigurationLimit::new(cfg).with_range(roll, lo, hi)
 }
 
 /// The waist's references: minimum-jerk moves between torso poses (yaw, roll, pitch).

@@ -11,7 +11,7 @@ use crate::manip::{ArmFrame, Keypoint, PlanError, mat_mul, rot_z};
 use crate::run::World;
 use wbhold_control::{AdmittanceParams, GripMode};
 use wbhold_kin::Pose;
-use wbhold_task::Shape;
+use wbhold_task::{HoldAt, Shape};
 
 /// A move whose pinch point ends further than this from its reference (m) is blocked.
 pub const BLOCKED_ERROR: f64 = 0.03;
@@ -784,6 +784,11 @@ pub struct HoldParams {
     /// Press this fraction of the object's half height above its centre (keeps the forearm off
     /// a support the object stands on).
     pub press_above: f64,
+    /// Against the torso's front or its side.
+    pub at: HoldAt,
+    /// Least outward shoulder roll (rad) in the IK while the arm approaches the object (keeps
+    /// the elbow, and so the upper arm, out).
+    pub elbow_out: f64,
 }
 
 impl HoldParams {
@@ -797,6 +802,8 @@ impl HoldParams {
             incline: 0.12,
             clearance: 0.015,
             press_above: 0.0,
+            at: HoldAt::Front,
+            elbow_out: 0.0,
         }
     }
 }
@@ -843,6 +850,23 @@ pub fn torso_front(w: &World, side: usize) -> ([f64; 3], [f64; 3]) {
     ([c[0] + n[0] * h[0], c[1] + n[1] * h[0], c[2]], n)
 }
 
+/// The torso's outer side on a side: a point on the lateral face of that half's touch zone at
+/// the zone's centre, and the outward normal (horizontal, world).
+pub fn torso_side(w: &World, side: usize) -> ([f64; 3], [f64; 3]) {
+    let site = w.torso_zones[side.min(1)].1;
+    let c = w.sim.site_xpos(site);
+    let r = w.sim.site_xmat(site);
+    let h = w.sim.site_size(site);
+    let sign = if side == 0 { 1.0 } else { -1.0 };
+    let ny = [sign * r[1], sign * r[4], 0.0];
+    let n = (ny[0] * ny[0] + ny[1] * ny[1]).sqrt().max(1e-9);
+    let n = [ny[0] / n, ny[1] / n, 0.0];
+    ([c[0] + n[0] * h[1], c[1] + n[1] * h[1], c[2]], n)
+}
+
+/// Least outward shoulder roll (rad) while the wrist goes around an object beside the torso.
+pub const SIDE_HOLD_ROLL: f64 = 0.5;
+
 /// Extra outward shoulder roll (rad) of the other arm during a wrist–torso hold.
 pub const OTHER_ARM_ASIDE: f64 = 0.35;
 
@@ -860,21 +884,31 @@ pub fn wrist_torso_hold(world: &mut World, p: &HoldParams) -> Result<Vec<Stage>,
     let sign = if side == 0 { 1.0 } else { -1.0 };
     let c = world.sim.xpos(obj.body);
     let oyaw = body_yaw(world.sim.xquat(obj.body));
-    let (front, n) = torso_front(world, side);
+    let (face, n) = match p.at {
+        HoldAt::Front => torso_front(world, side),
+        HoldAt::Side => torso_side(world, side),
+    };
     let half = half_extent_along(&obj.shape, oyaw, [n[0], n[1]]);
-    // Gap between the object's back face and the torso's front, along the normal.
-    let gap = (c[0] - front[0]) * n[0] + (c[1] - front[1]) * n[1] - half;
+    // Gap between the object's back face and the torso's face, along the normal.
+    let gap = (c[0] - face[0]) * n[0] + (c[1] - face[1]) * n[1] - half;
     if !(-0.01..=MAX_HOLD_GAP).contains(&gap) {
         return Err(format!(
-            "unreachable: the object is {:.0} mm from the torso's front (a wrist–torso hold \
+            "unreachable: the object is {:.0} mm from the torso's {} (a wrist–torso hold \
              needs it within {:.0} mm; place it there first)",
             gap * 1e3,
+            p.at.as_str(),
             MAX_HOLD_GAP * 1e3
         ));
     }
-    let yaw = n[1].atan2(n[0]);
-    // Forearm across the body: the gripper points inward.
-    let rot = rot_z(yaw - sign * std::f64::consts::FRAC_PI_2);
+    let rot = match p.at {
+        // Forearm across the body: the gripper points inward.
+        HoldAt::Front => rot_z(n[1].atan2(n[0]) - sign * std::f64::consts::FRAC_PI_2),
+        // Forearm along the torso's side: the gripper points forward.
+        HoldAt::Side => {
+            let (_, front) = torso_front(world, side);
+            rot_z(front[1].atan2(front[0]))
+        }
+    };
     let wrist_off = half + WRIST_HALF_WIDTH;
     // Press a little above the object's centre, keeping the forearm clear of its support.
     let zp = c[2] + p.press_above * obj.shape.half_height();
@@ -892,64 +926,143 @@ pub fn wrist_torso_hold(world: &mut World, p: &HoldParams) -> Result<Vec<Stage>,
             })
         })
     };
-    // Over the object first: a straight line from the arm's rest pose to the front of the
-    // object would sweep the forearm through it.
+    // Over the object first: a straight line from the arm's rest pose to the object's side
+    // would sweep the forearm through it.
     let over = c[2] + obj.shape.half_height() + 0.05 - zp;
-    let mut stages = vec![
-        // The forearm comes across the body: the other arm's gripper makes room, unless it
-        // holds something.
+    let floor = move |w: &mut World, outward: f64| {
+        w.arms[side]
+            .set_roll_floor(outward)
+            .map_err(|e| e.to_string())
+    };
+    let elbow_out = p.elbow_out;
+    let at = p.at;
+    let free = move || -> Stage {
         Stage::Action(
-            "other arm aside",
-            Box::new(move |w: &mut World| {
-                let other = 1 - side;
-                if w.arms[other].pressing() || w.control.grippers.min_pad_force(&w.sim, other) > 0.3
-                {
-                    return Ok(());
-                }
-                let mut q = w.arms[other].reference(&w.control.upper);
-                q[1] += -sign * OTHER_ARM_ASIDE;
-                let t = w.sim.time();
-                w.arms[other].move_joints(&w.control.upper, &q, 0.8, t);
-                Ok(())
-            }),
-        ),
-        Stage::Move {
-            name: "over the object",
-            side,
-            keypoint: kp(wrist_at(wrist_off + p.clearance + 0.06, over), 1.2),
-            tolerance: 0.015,
-            settle: 0.0,
-            stop_when: None,
-        },
-        Stage::Move {
-            name: "clear of the object",
-            side,
-            keypoint: kp(wrist_at(wrist_off + p.clearance + 0.06, 0.05), 0.8),
-            tolerance: 0.01,
-            settle: 0.0,
-            stop_when: None,
-        },
-        Stage::Move {
-            name: "pre-hold",
-            side,
-            keypoint: kp(wrist_at(wrist_off + p.clearance, 0.0), 1.0),
-            tolerance: 0.006,
-            settle: 0.2,
-            stop_when: None,
-        },
-    ];
-    let waist_pitch = move |w: &mut World, pitch: f64, d: f64| {
-        let q = w.waist.reference(&w.control.upper);
+            "elbow free",
+            Box::new(move |w: &mut World| floor(w, crate::manip::SHOULDER_ROLL_CLEARANCE)),
+        )
+    };
+    // The elbow stays out (shoulder roll ≥ `elbow_out`) while the arm approaches:
+    // the IK has no collision model, and an upper arm swinging in sweeps what is beside or in
+    // front of the torso.
+    let mut stages = vec![Stage::Action(
+        "elbow out",
+        Box::new(move |w: &mut World| {
+            // Beside the torso the arm comes from out there: it stays out at least as far.
+            let roll = sign * w.arms[side].reference(&w.control.upper)[1];
+            let clear = crate::manip::SHOULDER_ROLL_CLEARANCE;
+            floor(
+                w,
+                match at {
+                    HoldAt::Side => roll.max(elbow_out),
+                    HoldAt::Front if elbow_out > 0.0 => elbow_out,
+                    // The IK's default bound.
+                    HoldAt::Front => clear,
+                },
+            )
+        }),
+    )];
+    stages.extend(match p.at {
+        HoldAt::Front => vec![
+            // The forearm comes across the body: the other arm's gripper makes room, unless
+            // it holds something.
+            Stage::Action(
+                "other arm aside",
+                Box::new(move |w: &mut World| {
+                    let other = 1 - side;
+                    if w.arms[other].pressing()
+                        || w.control.grippers.min_pad_force(&w.sim, other) > 0.3
+                    {
+                        return Ok(());
+                    }
+                    let mut q = w.arms[other].reference(&w.control.upper);
+                    q[1] += -sign * OTHER_ARM_ASIDE;
+                    let t = w.sim.time();
+                    w.arms[other].move_joints(&w.control.upper, &q, 0.8, t);
+                    Ok(())
+                }),
+            ),
+            Stage::Move {
+                name: "over the object",
+                side,
+                keypoint: kp(wrist_at(wrist_off + p.clearance + 0.06, over), 1.2),
+                tolerance: 0.015,
+                settle: 0.0,
+                stop_when: None,
+            },
+            Stage::Move {
+                name: "clear of the object",
+                side,
+                keypoint: kp(wrist_at(wrist_off + p.clearance + 0.06, 0.05), 0.8),
+                tolerance: 0.01,
+                settle: 0.0,
+                stop_when: None,
+            },
+        ],
+        HoldAt::Side => {
+            let z_over = zp + over;
+            vec![
+                // Straight up first, wherever the wrist is: the arm may hang between the
+                // object and the torso.
+                Stage::Move {
+                    name: "raise the wrist",
+                    side,
+                    keypoint: Box::new(move |w: &World| {
+                        let s = w.sim.site_xpos(w.zone_site(side, ArmFrame::Wrist));
+                        Ok(Keypoint {
+                            frame: ArmFrame::Wrist,
+                            pose: Pose {
+                                pos: [s[0], s[1], s[2].max(z_over)],
+                                rot,
+                            },
+                            orientation_cost: 0.3,
+                            duration: 1.0,
+                        })
+                    }),
+                    tolerance: 0.015,
+                    settle: 0.0,
+                    stop_when: None,
+                },
+                Stage::Move {
+                    name: "outside the object",
+                    side,
+                    keypoint: kp(wrist_at(wrist_off + p.clearance + 0.02, over), 1.0),
+                    tolerance: 0.01,
+                    settle: 0.0,
+                    stop_when: None,
+                },
+                free(),
+            ]
+        }
+    });
+    stages.push(Stage::Move {
+        name: "pre-hold",
+        side,
+        keypoint: kp(wrist_at(wrist_off + p.clearance, 0.0), 1.0),
+        tolerance: 0.006,
+        settle: 0.2,
+        stop_when: None,
+    });
+    if p.at == HoldAt::Front {
+        stages.push(free());
+    }
+    // The incline: forward (pitch) toward a front hold, sideways (roll) toward a side hold.
+    let waist0 = world.waist.reference(&world.control.upper);
+    let mut inclined = waist0;
+    match p.at {
+        HoldAt::Front => inclined[2] += p.incline,
+        // A positive roll tilts the torso to the right.
+        HoldAt::Side => inclined[1] -= sign * p.incline,
+    }
+    let waist_to = move |w: &mut World, q: [f64; 3], d: f64| {
         let t = w.sim.time();
-        w.waist.move_to(&w.control.upper, [q[0], q[1], pitch], d, t);
+        w.waist.move_to(&w.control.upper, q, d, t);
         Ok(())
     };
-    let pitch0 = world.waist.reference(&world.control.upper)[2];
     if p.incline > 0.0 {
-        let inc = p.incline;
         stages.push(Stage::Action(
             "incline",
-            Box::new(move |w: &mut World| waist_pitch(w, pitch0 + inc, 0.8)),
+            Box::new(move |w: &mut World| waist_to(w, inclined, 0.8)),
         ));
         stages.push(Stage::Wait(0.8));
     }
@@ -1021,7 +1134,7 @@ pub fn wrist_torso_hold(world: &mut World, p: &HoldParams) -> Result<Vec<Stage>,
     if p.incline > 0.0 {
         stages.push(Stage::Action(
             "straighten",
-            Box::new(move |w: &mut World| waist_pitch(w, pitch0, 1.0)),
+            Box::new(move |w: &mut World| waist_to(w, waist0, 1.0)),
         ));
         stages.push(Stage::Wait(1.2));
     }

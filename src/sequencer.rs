@@ -165,6 +165,7 @@ impl Sequencer {
             | Step::Stand { .. }
             | Step::Walk(_)
             | Step::Torso { .. }
+            | Step::Arm { .. }
             | Step::Turn { .. }
             | Step::Wait { .. } => return Ok(()),
         };
@@ -235,6 +236,12 @@ impl Sequencer {
             message: format!("step {index} ({}) starts", step.kind_name()),
         })?;
         self.results.push(StepResult::started(index, step, time));
+        // A body hold keeps its elbow out while it approaches; one that failed half-way must not
+        // bound the next step's IK.
+        for arm in world.arms.iter_mut() {
+            arm.set_roll_floor(crate::manip::SHOULDER_ROLL_CLEARANCE)
+                .map_err(|e| RunError::Io(e.to_string()))?;
+        }
         let primitive = match step {
             Step::Hold { height, .. } => {
                 if let Some(h) = height {
@@ -249,6 +256,33 @@ impl Sequencer {
             Step::Stand { .. } => {
                 world.stand();
                 None
+            }
+            Step::Arm {
+                arm,
+                joints,
+                duration,
+            } => {
+                let side = arm.index();
+                if let Some(h) = self
+                    .holds
+                    .list()
+                    .iter()
+                    .find(|h| h.side == side && h.kind != HoldKind::Gripper)
+                {
+                    let why = format!(
+                        "busy: the {} arm holds `{}` against the body (release it first)",
+                        arm.as_str(),
+                        h.object
+                    );
+                    return self.not_started(index, time, p, why);
+                }
+                match arm_target(world, side, joints) {
+                    Ok(q) => {
+                        world.arms[side].move_joints(&world.control.upper, &q, *duration, time);
+                        None
+                    }
+                    Err(why) => return self.not_started(index, time, p, why),
+                }
             }
             Step::Torso {
                 yaw,
@@ -312,6 +346,12 @@ impl Sequencer {
                 ] = h.admittance;
                 params.incline = h.incline;
                 params.press_above = h.press_above;
+                params.at = h.at;
+                if let Some(e) = h.elbow_out {
+                    params.elbow_out = e;
+                } else if h.at == wbhold_task::HoldAt::Side {
+                    params.elbow_out = primitive::SIDE_HOLD_ROLL;
+                }
                 match primitive::wrist_torso_hold(world, &params) {
                     Ok(stages) => Some(Primitive::new("wrist_torso_hold", stages)),
                     Err(why) => return self.not_started(index, time, p, why),
@@ -395,7 +435,9 @@ impl Sequencer {
                     _ => None,
                 }
             }
-            Step::Torso { duration, .. } => (elapsed + half_tick >= *duration).then_some(Ok(())),
+            Step::Torso { duration, .. } | Step::Arm { duration, .. } => {
+                (elapsed + half_tick >= *duration).then_some(Ok(()))
+            }
             Step::Turn {
                 angle_deg,
                 policy,
@@ -497,4 +539,28 @@ impl Sequencer {
         }
         Ok(())
     }
+}
+
+/// The joint target of an `arm` step: the arm's reference with the given joints replaced,
+/// each checked against the model's range.
+fn arm_target(world: &World, side: usize, joints: &[Option<f64>; 7]) -> Result<[f64; 7], String> {
+    let mut q = world.arms[side].reference(&world.control.upper);
+    let names = crate::manip::arm_joints(side);
+    for ((qi, v), (name, key)) in q
+        .iter_mut()
+        .zip(joints)
+        .zip(names.iter().zip(wbhold_task::ARM_JOINT_KEYS))
+    {
+        let Some(v) = *v else { continue };
+        let joint = world.sim.model().joint(name).map_err(|e| e.to_string())?;
+        if let Some([lo, hi]) = joint.range
+            && !(lo..=hi).contains(&v)
+        {
+            return Err(format!(
+                "unreachable: {key} = {v} rad is outside {name}'s range [{lo:.3}, {hi:.3}]"
+            ));
+        }
+        *qi = v;
+    }
+    Ok(q)
 }

@@ -114,3 +114,28 @@ fn a_hold_persists_across_steps_and_a_broken_hold_fails_the_step_naming_the_obje
     assert!(events.iter().any(|e| e.name == "hold_broken"));
     assert!(seq.holds.get("box").is_none());
 }
+
+#[test]
+fn a_side_hold_keeps_the_box_against_the_torso_side_while_walking_two_metres() {
+    let s = common::run_task_cli("side_hold.toml", "side_hold_task");
+    let num = common::numbers;
+    let pelvis = num(&s["pelvis_end"]);
+    let start = num(&s["pelvis_start"]);
+    let bx = num(&s["objects"][0]["pos"]);
+    // Walked in and on (0.22 m + 2 m, less the settling) with the box beside the torso's left
+    // side — off its shelf (0.2 m ahead of the start), up at the chest.
+    assert!(pelvis[0] - start[0] > 2.0, "{pelvis:?}");
+    let rel_y = bx[1] - pelvis[1];
+    assert!(
+        (0.08..0.25).contains(&rel_y) && (bx[0] - pelvis[0]).abs() < 0.15,
+        "box {bx:?} pelvis {pelvis:?}"
+    );
+    assert!(bx[0] > 1.5 && bx[2] > 0.8, "box {bx:?}");
+    assert!(
+        s["held"]
+            .as_array()
+            .is_some_and(|h| h.iter().any(|x| x.to_string().contains("box"))),
+        "{}",
+        s["held"]
+    );
+}

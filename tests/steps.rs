@@ -1,4 +1,4 @@
-//! The `torso`, `turn`, `wait` and `release` steps (physics; run in release).
+//! The `torso`, `turn`, `wait`, `release` and `arm` steps (physics; run in release).
 mod common;
 use wbhold::primitive::body_yaw;
 use wbhold::sequencer::SeqState;
@@ -104,5 +104,64 @@ duration = 1.5
         (turned.to_degrees() - 90.0).abs() < 10.0,
         "turned {:.1}°",
         turned.to_degrees()
+    );
+}
+
+#[test]
+fn an_arm_step_moves_the_named_joints_and_refuses_a_busy_arm_or_an_angle_out_of_range() {
+    let steps = r#"
+[[steps]]
+kind = "stand"
+duration = 0.3
+[[steps]]
+kind = "arm"
+arm = "right"
+shoulder_roll = -0.6
+elbow = 0.5
+duration = 1.0
+[[steps]]
+kind = "wait"
+duration = 0.5
+[[steps]]
+kind = "wrist_torso_hold"
+object = "box"
+arm = "left"
+[[steps]]
+kind = "arm"
+arm = "left"
+shoulder_roll = 0.4
+"#;
+    let src = format!("{}{steps}", common::WRIST_BOX_SCENE);
+    let task = wbhold_task::parse_task_str(&src, std::path::Path::new("arm.toml")).unwrap();
+    let (state, seq, world, _) = common::run_steps(&task, 40.0);
+    // The right arm went where the step said (the model's joints, by name; the left hold then
+    // moved it a further OTHER_ARM_ASIDE out) ...
+    let q = |name: &str| {
+        let j = world.sim.model().joint(name).unwrap();
+        world.sim.qpos()[j.qpos]
+    };
+    let aside = wbhold::primitive::OTHER_ARM_ASIDE;
+    assert!(
+        (q("right_shoulder_roll_joint") + 0.6 + aside).abs() < 0.05,
+        "{}",
+        q("right_shoulder_roll_joint")
+    );
+    assert!((q("right_elbow_joint") - 0.5).abs() < 0.05);
+    // ... and the left arm, pressing the box, refuses to move: the step fails, naming why.
+    assert_eq!(state, SeqState::Failed, "{:?}", seq.results);
+    let last = seq.results.last().unwrap();
+    let why = &last.message;
+    assert!(why.contains("busy") && why.contains("box"), "{why}");
+
+    // An angle outside the joint's range is unreachable, with the range.
+    let bad = "[[steps]]\nkind = \"arm\"\narm = \"left\"\nshoulder_roll = 3.0\n";
+    let src = format!("{}{bad}", common::WRIST_BOX_SCENE);
+    let task = wbhold_task::parse_task_str(&src, std::path::Path::new("arm.toml")).unwrap();
+    let (state, seq, _, _) = common::run_steps(&task, 5.0);
+    assert_eq!(state, SeqState::Failed);
+    let why = &seq.results[0].message;
+    assert!(
+        why.contains("unreachable") && why.contains("left_shoulder_roll_joint"),
+        "{why}"
     );
 }

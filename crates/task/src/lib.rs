@@ -395,6 +395,15 @@ pub enum Step {
         pitch: f64,
         duration: f64,
     },
+    /// Move one arm's joints (the model's angles, rad; `None` keeps the joint where it is)
+    /// over `duration` s (minimum jerk), then hold them: poses an arm in free space, e.g. out of
+    /// the way before a body hold.
+    Arm {
+        arm: Arm,
+        /// Shoulder pitch, roll, yaw, elbow, wrist roll, pitch, yaw (`ARM_JOINT_KEYS`).
+        joints: [Option<f64>; 7],
+        duration: f64,
+    },
     /// Turn in place by `angle_deg` (counter-clockwise positive) at `yaw_rate`.
     Turn {
         angle_deg: f64,
@@ -422,6 +431,18 @@ pub enum WaitUntil {
     Settled { object: String },
 }
 
+/// The keys of an `arm` step's joints, in the arm chain's order (joint `left_<key>_joint` or
+/// `right_<key>_joint` of the model).
+pub const ARM_JOINT_KEYS: [&str; 7] = [
+    "shoulder_pitch",
+    "shoulder_roll",
+    "shoulder_yaw",
+    "elbow",
+    "wrist_roll",
+    "wrist_pitch",
+    "wrist_yaw",
+];
+
 /// A body-hold step (`wrist_torso_hold`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BodyHold {
@@ -436,6 +457,33 @@ pub struct BodyHold {
     pub incline: f64,
     /// Press this fraction of the object's half height above its centre.
     pub press_above: f64,
+    /// Which face of the torso the object is held against.
+    pub at: HoldAt,
+    /// Least outward shoulder roll (rad) while the arm approaches the object; `None`: the
+    /// default of `at` (0 in front, 0.5 at the side).
+    pub elbow_out: Option<f64>,
+}
+
+/// Where a wrist–torso hold holds its object.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HoldAt {
+    /// Against the front of the torso's half on the holding side, the forearm across the body
+    /// (the gripper points inward).
+    #[default]
+    Front,
+    /// Against the torso's side, the forearm along it (the gripper points forward and stays
+    /// free for a grasp).
+    Side,
+}
+
+impl HoldAt {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            HoldAt::Front => "front",
+            HoldAt::Side => "side",
+        }
+    }
 }
 
 impl BodyHold {
@@ -583,6 +631,7 @@ impl Step {
             Step::GripperPlace(_) => "gripper_place",
             Step::WristTorsoHold(_) => "wrist_torso_hold",
             Step::Torso { .. } => "torso",
+            Step::Arm { .. } => "arm",
             Step::Turn { .. } => "turn",
             Step::Release { .. } => "release",
             Step::Wait { .. } => "wait",
@@ -604,6 +653,7 @@ impl Step {
             | Step::Stand { .. }
             | Step::Walk(_)
             | Step::Torso { .. }
+            | Step::Arm { .. }
             | Step::Turn { .. }
             | Step::Wait { .. } => None,
         }
@@ -638,6 +688,7 @@ impl Step {
             Step::Hold { duration, .. }
             | Step::Stand { duration }
             | Step::Torso { duration, .. }
+            | Step::Arm { duration, .. }
             | Step::Wait {
                 duration,
                 until: None,

@@ -1,6 +1,6 @@
 //! Task file v0: walk the spanned TOML tree and build a [`TaskFile`].
 
-use crate::{Arm, BodyHold, Criterion, GripperGrasp, GripperPlace, Strategy, TargetFrame};
+use crate::{Arm, BodyHold, Criterion, GripperGrasp, GripperPlace, HoldAt, Strategy, TargetFrame};
 use std::ops::Range;
 use std::path::Path;
 
@@ -658,6 +658,22 @@ pub(crate) const STEP_KINDS: &[StepKindDef] = &[
         parse: step_torso,
     },
     StepKindDef {
+        name: "arm",
+        keys: &[
+            "kind",
+            "arm",
+            "shoulder_pitch",
+            "shoulder_roll",
+            "shoulder_yaw",
+            "elbow",
+            "wrist_roll",
+            "wrist_pitch",
+            "wrist_yaw",
+            "duration",
+        ],
+        parse: step_arm,
+    },
+    StepKindDef {
         name: "turn",
         keys: &["kind", "angle_deg", "yaw_rate", "policy", "timeout"],
         parse: step_turn,
@@ -727,6 +743,8 @@ pub(crate) const STEP_KINDS: &[StepKindDef] = &[
             "admittance",
             "incline",
             "press_above",
+            "at",
+            "elbow_out",
         ],
         parse: step_wrist_torso_hold,
     },
@@ -768,7 +786,19 @@ fn step_wrist_torso_hold(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -
         "a number in [-0.8, 0.8]: a fraction of the object's half height",
     )?
     .unwrap_or(0.0);
+    let places = [("front", HoldAt::Front), ("side", HoldAt::Side)];
+    let at = t
+        .opt("at", |f, v| enum_value(ctx, f, v, &places))?
+        .unwrap_or_default();
+    let elbow_out = in_range(
+        "elbow_out",
+        0.0,
+        1.5,
+        "a number in [0, 1.5] (rad): the least outward shoulder roll while approaching",
+    )?;
     Ok(Step::WristTorsoHold(BodyHold {
+        elbow_out,
+        at,
         press_above,
         object,
         arm,
@@ -897,6 +927,32 @@ fn step_torso(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> 
         yaw: angle("yaw", TORSO_YAW)?,
         roll: angle("roll", TORSO_TILT)?,
         pitch: angle("pitch", TORSO_TILT)?,
+        duration: opt_positive(ctx, t, "duration", "a finite number > 0 (seconds)")?.unwrap_or(1.0),
+    })
+}
+
+fn step_arm(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
+    let arm = arm(ctx, t)?;
+    let allowed = "a number in [-3.2, 3.2] (rad, the model's joint angle)";
+    let mut joints = [None; 7];
+    for (q, key) in joints.iter_mut().zip(crate::ARM_JOINT_KEYS) {
+        *q = t.opt(key, |f, v| {
+            crate::value::number_with(ctx, f, v, Check::InRange(-3.2, 3.2), Some(allowed))
+        })?;
+    }
+    if joints.iter().all(Option::is_none) {
+        return Err(t.missing(
+            ctx,
+            "shoulder_pitch",
+            format!(
+                "at least one joint angle: {}",
+                one_of(&crate::ARM_JOINT_KEYS)
+            ),
+        ));
+    }
+    Ok(Step::Arm {
+        arm,
+        joints,
         duration: opt_positive(ctx, t, "duration", "a finite number > 0 (seconds)")?.unwrap_or(1.0),
     })
 }

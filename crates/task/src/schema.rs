@@ -67,11 +67,17 @@ fn key_type(section: &str, key: &str) -> Option<Value> {
         (
             _,
             "base_yaw_deg" | "yaw_deg" | "height" | "vx" | "vy" | "yaw_rate" | "incline"
-            | "press_above" | "yaw" | "roll" | "pitch" | "angle_deg" | "max_tilt_deg",
+            | "press_above" | "yaw" | "roll" | "pitch" | "angle_deg" | "max_tilt_deg" | "elbow_out",
         ) => num(),
+        (
+            "steps",
+            "shoulder_pitch" | "shoulder_roll" | "shoulder_yaw" | "elbow" | "wrist_roll"
+            | "wrist_pitch" | "wrist_yaw",
+        ) => json!({"type": "number", "minimum": -3.2, "maximum": 3.2}),
         (_, "policy") => one_of_strings(&["homie", "amo"]),
         (_, "arm") => one_of_strings(&["left", "right"]),
         (_, "strategy") => one_of_strings(&["force", "position"]),
+        (_, "at") => one_of_strings(&["front", "side"]),
         (_, "frame") => one_of_strings(&["world", "pelvis"]),
         (_, "pre_pre_grasp") => json!({"type": "boolean"}),
         (_, "until") => one_of_strings(&["settled"]),
@@ -87,6 +93,7 @@ fn required(section: &str, kind: &str) -> &'static [&'static str] {
         ("steps", "gripper_place") => &["object", "arm", "target"],
         ("steps", "turn") => &["angle_deg"],
         ("steps", "release") => &["object"],
+        ("steps", "arm") => &["arm"],
         ("props", _) => &["name", "size", "pos"],
         ("success", "on" | "inside") => &["object", "prop"],
         ("success", "near") => &["object", "pos"],

@@ -674,3 +674,31 @@ fn new_step_kinds_reject_bad_values_with_the_allowed_ones() {
     let d = err(&format!("{pre}kind = \"release\"\n"));
     assert_eq!(d.field, "steps[0].object", "{d}");
 }
+
+#[test]
+fn arm_steps_and_side_holds_reject_bad_values_with_the_allowed_ones() {
+    let pre = "[task]\nname = \"t\"\n\n[[steps]]\n";
+    // An arm step moves at least one joint, each within ±3.2 rad.
+    let d = err(&format!("{pre}kind = \"arm\"\narm = \"left\"\n"));
+    assert_eq!(d.field, "steps[0].shoulder_pitch", "{d}");
+    let allowed = d.allowed.as_deref().unwrap_or_default();
+    assert!(
+        allowed.contains("shoulder_roll") && allowed.contains("wrist_yaw"),
+        "{d}"
+    );
+    let d = err(&format!(
+        "{pre}kind = \"arm\"\narm = \"left\"\nelbow = 4.0\n"
+    ));
+    check(&d, "steps[0].elbow", 7, 9, &["3.2"]);
+    let d = err(&format!(
+        "{pre}kind = \"arm\"\narm = \"left\"\nknee = 0.3\n"
+    ));
+    check(&d, "steps[0].knee", 7, 1, &["shoulder_roll"]);
+    // A hold is at the front or the side; elbow_out is a roll in [0, 1.5].
+    let obj = object("box", "");
+    let hold = "[[steps]]\nkind = \"wrist_torso_hold\"\nobject = \"box\"\narm = \"left\"\n";
+    let d = err(&format!("{HEAD}{obj}{hold}at = \"back\"\n"));
+    check(&d, "steps[1].at", 17, 6, &["front", "side"]);
+    let d = err(&format!("{HEAD}{obj}{hold}elbow_out = 2.0\n"));
+    check(&d, "steps[1].elbow_out", 17, 13, &["1.5"]);
+}
