@@ -5,7 +5,7 @@ use crate::primitive::{self, GraspParams, PlaceParams, Primitive, Progress};
 use crate::run::{RunError, World};
 use crate::summary::StepResult;
 use wbhold_log::{Event, EventSink, Level};
-use wbhold_task::{GripperGrasp, PolicyName, Step, TargetFrame, WaitUntil, WalkUntil};
+use wbhold_task::{GripperGrasp, PolicyName, Step, TargetFrame, WaitUntil, Walk, WalkUntil};
 
 fn grasp_params(g: &GripperGrasp) -> GraspParams {
     let mut p = GraspParams::new(&g.object, g.arm.index(), g.strategy);
@@ -312,6 +312,14 @@ impl Sequencer {
             Step::Wait { .. } => None,
             Step::Walk(w) => {
                 world.walk(w)?;
+                if let WalkUntil::Reach(r) = &w.until {
+                    // It steers itself from the first update.
+                    world.set_walk_command(w.policy, 0.0, 0.0, 0.0)?;
+                    if world.object_body(&r.object).is_none() {
+                        let why = format!("unknown object `{}`", r.object);
+                        return self.not_started(index, time, p, why);
+                    }
+                }
                 None
             }
             Step::GripperGrasp(g) => {
@@ -409,6 +417,52 @@ impl Sequencer {
         match &self.steps[a.index] {
             Step::Hold { duration, .. } | Step::Stand { duration } => {
                 (elapsed + half_tick >= *duration).then_some(Ok(()))
+            }
+            Step::Walk(Walk {
+                until: WalkUntil::Reach(r),
+                policy,
+                vx,
+                timeout,
+                ..
+            }) => {
+                if world.sim.time() - a.steered_at < STEER_PERIOD_S {
+                    return None;
+                }
+                a.steered_at = world.sim.time();
+                let time = world.sim.time();
+                let (d, yaw) = reach_error(world, r)?;
+                let dist = d[0].hypot(d[1]);
+                let timeout = timeout.unwrap_or(REACH_TIMEOUT_S);
+                let steer =
+                    (HEADING_GAIN * wrap_angle(a.heading - yaw)).clamp(-MAX_STEER, MAX_STEER);
+                let (cx, cy) = if dist <= r.tolerance {
+                    let since = *a.still_since.get_or_insert(time);
+                    if time - since >= wbhold_task::REACH_SETTLE_S {
+                        return Some(
+                            world
+                                .set_walk_command(*policy, 0.0, 0.0, 0.0)
+                                .map_err(|e| e.to_string()),
+                        );
+                    }
+                    (0.0, 0.0)
+                } else {
+                    a.still_since = None;
+                    if elapsed >= timeout {
+                        return Some(Err(format!(
+                            "timeout: `{}` is {:.0} mm from where the walk should bring it \
+                             after {elapsed:.1} s",
+                            r.object,
+                            dist * 1e3
+                        )));
+                    }
+                    // Slow down near the goal, but not below what the policy walks at.
+                    let v = (REACH_GAIN * dist).clamp(REACH_MIN_SPEED, vx.max(REACH_MIN_SPEED));
+                    (d[0] / dist * v, d[1] / dist * v)
+                };
+                if let Err(e) = world.set_walk_command(*policy, cx, cy, steer) {
+                    return Some(Err(format!("steering: {e}")));
+                }
+                None
             }
             Step::Walk(w) => {
                 let p = world.sim.xpos(world.pelvis);
@@ -563,4 +617,24 @@ fn arm_target(world: &World, side: usize, joints: &[Option<f64>; 7]) -> Result<[
         *qi = v;
     }
     Ok(q)
+}
+
+/// Gain of a walk to an object (m/s per m of error).
+pub const REACH_GAIN: f64 = 1.5;
+/// The slowest command of a walk to an object (m/s): HOMIE does not step below about 0.15.
+pub const REACH_MIN_SPEED: f64 = 0.2;
+/// Default timeout of a walk to an object (s).
+pub const REACH_TIMEOUT_S: f64 = 20.0;
+
+/// How far the robot still has to go (m, in its heading frame) for a walk to an object, and its
+/// heading (rad).
+fn reach_error(world: &World, r: &wbhold_task::WalkTarget) -> Option<([f64; 2], f64)> {
+    let body = world.object_body(&r.object)?;
+    let o = world.sim.xpos(body);
+    let p = world.sim.xpos(world.pelvis);
+    let yaw = primitive::body_yaw(world.sim.xquat(world.pelvis));
+    let (sn, cs) = yaw.sin_cos();
+    let (dx, dy) = (o[0] - p[0], o[1] - p[1]);
+    let rel = [cs * dx + sn * dy, -sn * dx + cs * dy];
+    Some(([rel[0] - r.at[0], rel[1] - r.at[1]], yaw))
 }

@@ -165,3 +165,47 @@ shoulder_roll = 0.4
         "{why}"
     );
 }
+
+#[test]
+fn a_walk_to_an_object_stops_with_it_where_the_step_says() {
+    let src = r#"
+[task]
+name = "walk_to"
+[[props]]
+name = "post"
+kind = "block"
+size = [0.05, 0.05, 0.4]
+pos = [1.2, 0.15, 0.4]
+[[objects]]
+name = "cube"
+shape = "box"
+size = [0.03, 0.03, 0.03]
+mass = 0.2
+pos = [1.2, 0.15, 0.83]
+[[steps]]
+kind = "hold"
+height = 0.74
+duration = 1.0
+[[steps]]
+kind = "walk"
+object = "cube"
+object_at = [0.5, 0.05]
+tolerance = 0.03
+"#;
+    let task = wbhold_task::parse_task_str(src, std::path::Path::new("walk_to.toml")).unwrap();
+    let (state, seq, world, _) = common::run_steps(&task, 40.0);
+    assert_eq!(state, SeqState::Finished, "{:?}", seq.results);
+    // The cube (1.2, 0.15) now sits 0.5 m ahead and 5 cm to the left of the pelvis, in its
+    // heading frame: the robot walked ≈ 0.8 m forward and stepped ≈ 10 cm left.
+    let p = world.sim.xpos(world.pelvis);
+    let yaw = body_yaw(world.sim.xquat(world.pelvis));
+    let o = world.sim.xpos(world.object_body("cube").unwrap());
+    let (s, c) = yaw.sin_cos();
+    let (dx, dy) = (o[0] - p[0], o[1] - p[1]);
+    let rel = [c * dx + s * dy, -s * dx + c * dy];
+    assert!(
+        (rel[0] - 0.5).abs() < 0.05 && (rel[1] - 0.05).abs() < 0.05,
+        "cube at {rel:?} in the robot's frame"
+    );
+    assert!(p[0] > 0.5, "pelvis {p:?}");
+}

@@ -596,14 +596,33 @@ impl PolicyName {
 pub const RELEASE_S: f64 = 2.0;
 
 /// How long a walk lasts.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum WalkUntil {
     /// Seconds.
     Duration(f64),
     /// Metres travelled by the pelvis in the horizontal plane.
     Distance(f64),
+    /// Until an object is at a place relative to the robot.
+    Reach(WalkTarget),
 }
+
+/// Where a walk brings the robot: until `object` is at `at` in the pelvis's heading frame
+/// (x forward, y left; m), within `tolerance` (m), for [`REACH_SETTLE_S`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WalkTarget {
+    pub object: String,
+    pub at: [f64; 2],
+    pub tolerance: f64,
+}
+
+/// A walk to an object ends once the object has been within tolerance for this long (s): the
+/// pelvis sways within every step.
+pub const REACH_SETTLE_S: f64 = 0.6;
+/// Top speed of a walk to an object when the step gives no `vx` (m/s).
+pub const REACH_SPEED: f64 = 0.3;
+/// Default tolerance of a walk to an object (m).
+pub const REACH_TOLERANCE: f64 = 0.02;
 
 /// A `walk` step.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -649,6 +668,10 @@ impl Step {
                 until: Some(WaitUntil::Settled { object }),
                 ..
             } => Some(object),
+            Step::Walk(Walk {
+                until: WalkUntil::Reach(r),
+                ..
+            }) => Some(&r.object),
             Step::Hold { .. }
             | Step::Stand { .. }
             | Step::Walk(_)
@@ -665,6 +688,8 @@ impl Step {
             Step::Walk(w) => match w.until {
                 WalkUntil::Duration(d) => d,
                 WalkUntil::Distance(d) => d / w.vx.hypot(w.vy).max(1e-6),
+                // A short approach, typically.
+                WalkUntil::Reach(_) => 8.0,
             },
             // Typical times of the keypoint sequences (the run decides).
             Step::GripperGrasp(_) => 6.0,
@@ -695,7 +720,7 @@ impl Step {
             } => Some(*duration),
             Step::Walk(w) => match w.until {
                 WalkUntil::Duration(d) => Some(d),
-                WalkUntil::Distance(_) => None,
+                WalkUntil::Distance(_) | WalkUntil::Reach(_) => None,
             },
             Step::GripperGrasp(_)
             | Step::GripperPlace(_)

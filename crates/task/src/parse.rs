@@ -701,7 +701,17 @@ pub(crate) const STEP_KINDS: &[StepKindDef] = &[
     StepKindDef {
         name: "walk",
         keys: &[
-            "kind", "vx", "vy", "yaw_rate", "duration", "distance", "policy", "timeout",
+            "kind",
+            "vx",
+            "vy",
+            "yaw_rate",
+            "duration",
+            "distance",
+            "policy",
+            "timeout",
+            "object",
+            "object_at",
+            "tolerance",
         ],
         parse: step_walk,
     },
@@ -1023,7 +1033,18 @@ fn step_stand(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> 
 const VEL_ALLOWED: &str = "a finite number (m/s)";
 const YAW_RATE_ALLOWED: &str = "a finite number (rad/s)";
 
-fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
+fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
+    if t.get("object").is_some() || t.get("object_at").is_some() {
+        return step_walk_to(ctx, t, objects);
+    }
+    if let Some(v) = t.get("tolerance") {
+        return Err(ctx.diag(
+            v.span(),
+            t.child("tolerance"),
+            "a walk's tolerance belongs to a walk to an object",
+            Some("give object and object_at with it, or remove it".to_owned()),
+        ));
+    }
     let vel = |key: &str, allowed: &str| -> R<f64> {
         Ok(t.opt(key, |f, v| {
             crate::value::number_with(ctx, f, v, Check::Finite, Some(allowed))
@@ -1080,6 +1101,49 @@ fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
         until,
         policy,
         timeout,
+    }))
+}
+
+/// A walk until an object is at a place relative to the robot.
+fn step_walk_to(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
+    for key in ["vy", "yaw_rate", "duration", "distance"] {
+        if let Some(v) = t.get(key) {
+            return Err(ctx.diag(
+                v.span(),
+                t.child(key),
+                format!("a walk to an object steers itself: \"{key}\" does not apply"),
+                Some(
+                    "object, object_at, and optionally vx (top speed), tolerance, policy, timeout"
+                        .to_owned(),
+                ),
+            ));
+        }
+    }
+    let object = object_ref(ctx, t, objects)?;
+    let at_allowed = "an array of 2 numbers [x, y]: where the object should end up in the \
+                      robot's frame (m, x forward, y left)";
+    let at = t.req(ctx, "object_at", at_allowed, |f, v| {
+        numbers::<2>(ctx, f, v, Check::Finite, at_allowed)
+    })?;
+    let tolerance =
+        opt_positive(ctx, t, "tolerance", "a number > 0 (m)")?.unwrap_or(crate::REACH_TOLERANCE);
+    let vx = opt_positive(ctx, t, "vx", "a number > 0 (m/s): the top speed")?
+        .unwrap_or(crate::REACH_SPEED);
+    let policies = [("homie", PolicyName::Homie), ("amo", PolicyName::Amo)];
+    let policy = t
+        .opt("policy", |f, v| enum_value(ctx, f, v, &policies))?
+        .unwrap_or_default();
+    Ok(Step::Walk(Walk {
+        vx,
+        vy: 0.0,
+        yaw_rate: 0.0,
+        until: WalkUntil::Reach(crate::WalkTarget {
+            object,
+            at,
+            tolerance,
+        }),
+        policy,
+        timeout: opt_positive(ctx, t, "timeout", "a finite number > 0 (seconds)")?,
     }))
 }
 

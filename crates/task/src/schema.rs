@@ -55,6 +55,7 @@ fn key_type(section: &str, key: &str) -> Option<Value> {
             ]
         }),
         ("props", "size") => nums(3),
+        ("steps", "object_at") => nums(2),
         (_, "rgba") => json!({
             "type": "array", "items": {"type": "number", "minimum": 0, "maximum": 1},
             "minItems": 4, "maxItems": 4

@@ -702,3 +702,33 @@ fn arm_steps_and_side_holds_reject_bad_values_with_the_allowed_ones() {
     let d = err(&format!("{HEAD}{obj}{hold}elbow_out = 2.0\n"));
     check(&d, "steps[1].elbow_out", 17, 13, &["1.5"]);
 }
+
+#[test]
+fn a_walk_to_an_object_names_what_does_not_apply_and_what_it_needs() {
+    let obj = object("box", "");
+    let walk = "[[steps]]\nkind = \"walk\"\nobject = \"box\"\n";
+    // object_at is required (the missing-key diagnostic points at the step's header) ...
+    let d = err(&format!("{HEAD}{obj}{walk}"));
+    assert_eq!(d.field, "steps[1].object_at", "{d}");
+    assert!(
+        d.allowed.as_deref().unwrap_or_default().contains("[x, y]"),
+        "{d}"
+    );
+    // ... is 2 numbers, and a distance, duration, vy or yaw rate does not apply.
+    let d = err(&format!("{HEAD}{obj}{walk}object_at = [0.1]\n"));
+    check(&d, "steps[1].object_at", 16, 13, &["2 numbers"]);
+    let d = err(&format!(
+        "{HEAD}{obj}{walk}object_at = [0.4, 0.0]\ndistance = 1.0\n"
+    ));
+    check(&d, "steps[1].distance", 17, 12, &["object_at", "tolerance"]);
+    // An unknown object names the known ones; a tolerance without an object is rejected.
+    let d = err(&format!(
+        "{HEAD}{obj}[[steps]]\nkind = \"walk\"\nobject = \"cup\"\nobject_at = [0.4, 0.0]\n"
+    ));
+    assert_eq!(d.field, "steps[1].object", "{d}");
+    assert!(d.to_string().contains("box"), "{d}");
+    let d = err(&format!(
+        "{HEAD}[[steps]]\nkind = \"walk\"\nvx = 0.3\ndistance = 1.0\ntolerance = 0.02\n"
+    ));
+    check(&d, "steps[1].tolerance", 11, 13, &["object"]);
+}
