@@ -312,3 +312,47 @@ fn a_seed_sweep_randomizes_the_scene_and_reports_the_success_rate() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--seeds"));
 }
+
+#[test]
+fn a_task_with_an_unreachable_keypoint_fails_naming_the_step_and_the_reason() {
+    // tasks/place.toml with its bottle moved out of the left arm's reach (x 0.8 m).
+    let src = std::fs::read_to_string(common::task_path("place.toml"))
+        .unwrap()
+        .replace("pos = [0.42, 0.2, 0.74]", "pos = [0.8, 0.2, 0.74]");
+    assert!(src.contains("[0.8, 0.2, 0.74]"));
+    let task = wbhold_task::parse_task_str(&src, std::path::Path::new("far.toml")).unwrap();
+    let (mut o, mcap) = opts("unreachable", None);
+    o.task_path = "far.toml".into();
+    let s = run_task(&task, &o).expect("run");
+    assert!(
+        !s.success && s.stop_reason == "step failed",
+        "{}",
+        s.render()
+    );
+    // The grasp (step 1) failed with the reason, and nothing after it ran.
+    let failed: Vec<_> = s.steps.iter().filter(|r| !r.ok).collect();
+    assert_eq!(failed.len(), 1, "{}", s.render());
+    assert_eq!(
+        (failed[0].index, failed[0].kind.as_str()),
+        (1, "gripper_grasp")
+    );
+    assert!(
+        failed[0].message.contains("unreachable"),
+        "{}",
+        failed[0].message
+    );
+    assert_eq!(s.steps.len(), 2, "{}", s.render());
+    // The summary's text and the log's /events say which step and why.
+    let text = s.render();
+    assert!(
+        text.contains("step 1 gripper_grasp") && text.contains("unreachable"),
+        "{text}"
+    );
+    let events = event_texts(&mcap);
+    assert!(
+        events
+            .iter()
+            .any(|e| e.contains("step 1 (gripper_grasp) failed:") && e.contains("unreachable")),
+        "{events:?}"
+    );
+}
