@@ -659,18 +659,7 @@ pub(crate) const STEP_KINDS: &[StepKindDef] = &[
     },
     StepKindDef {
         name: "arm",
-        keys: &[
-            "kind",
-            "arm",
-            "shoulder_pitch",
-            "shoulder_roll",
-            "shoulder_yaw",
-            "elbow",
-            "wrist_roll",
-            "wrist_pitch",
-            "wrist_yaw",
-            "duration",
-        ],
+        keys: &ARM_STEP_KEYS,
         parse: step_arm,
     },
     StepKindDef {
@@ -940,6 +929,17 @@ fn step_torso(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> 
         duration: opt_positive(ctx, t, "duration", "a finite number > 0 (seconds)")?.unwrap_or(1.0),
     })
 }
+
+/// An `arm` step's keys: the joints of [`crate::ARM_JOINT_KEYS`] between `arm` and `duration`.
+const ARM_STEP_KEYS: [&str; 10] = {
+    let mut keys = ["kind", "arm", "", "", "", "", "", "", "", "duration"];
+    let mut i = 0;
+    while i < 7 {
+        keys[2 + i] = crate::ARM_JOINT_KEYS[i];
+        i += 1;
+    }
+    keys
+};
 
 fn step_arm(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
     let arm = arm(ctx, t)?;

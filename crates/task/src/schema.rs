@@ -70,11 +70,9 @@ fn key_type(section: &str, key: &str) -> Option<Value> {
             "base_yaw_deg" | "yaw_deg" | "height" | "vx" | "vy" | "yaw_rate" | "incline"
             | "press_above" | "yaw" | "roll" | "pitch" | "angle_deg" | "max_tilt_deg" | "elbow_out",
         ) => num(),
-        (
-            "steps",
-            "shoulder_pitch" | "shoulder_roll" | "shoulder_yaw" | "elbow" | "wrist_roll"
-            | "wrist_pitch" | "wrist_yaw",
-        ) => json!({"type": "number", "minimum": -3.2, "maximum": 3.2}),
+        ("steps", k) if crate::ARM_JOINT_KEYS.contains(&k) => {
+            json!({"type": "number", "minimum": -3.2, "maximum": 3.2})
+        }
         (_, "policy") => one_of_strings(&["homie", "amo"]),
         (_, "arm") => one_of_strings(&["left", "right"]),
         (_, "strategy") => one_of_strings(&["force", "position"]),
