@@ -836,32 +836,22 @@ pub const MAX_HOLD_GAP: f64 = 0.08;
 /// Half thickness of the wrist's touch zone across the forearm (m).
 pub const WRIST_HALF_WIDTH: f64 = 0.036;
 
-/// The torso's front on a side: a point on the front face of that half's touch zone at the
-/// zone's centre height, the outward front normal (horizontal, world) and the zone's touch
-/// sensor address.
-pub fn torso_front(w: &World, side: usize) -> ([f64; 3], [f64; 3]) {
+/// A face of the torso's touch zone on a side, at the zone's centre height: a point on it and
+/// its outward normal (horizontal, world). `at` picks the front face (the zone's x axis) or the
+/// outer lateral face (its y axis, toward that side).
+pub fn torso_face(w: &World, side: usize, at: HoldAt) -> ([f64; 3], [f64; 3]) {
     let site = w.torso_zones[side.min(1)].1;
     let c = w.sim.site_xpos(site);
     let r = w.sim.site_xmat(site);
     let h = w.sim.site_size(site);
-    let nx = [r[0], r[3], 0.0];
-    let n = (nx[0] * nx[0] + nx[1] * nx[1]).sqrt().max(1e-9);
-    let n = [nx[0] / n, nx[1] / n, 0.0];
-    ([c[0] + n[0] * h[0], c[1] + n[1] * h[0], c[2]], n)
-}
-
-/// The torso's outer side on a side: a point on the lateral face of that half's touch zone at
-/// the zone's centre, and the outward normal (horizontal, world).
-pub fn torso_side(w: &World, side: usize) -> ([f64; 3], [f64; 3]) {
-    let site = w.torso_zones[side.min(1)].1;
-    let c = w.sim.site_xpos(site);
-    let r = w.sim.site_xmat(site);
-    let h = w.sim.site_size(site);
-    let sign = if side == 0 { 1.0 } else { -1.0 };
-    let ny = [sign * r[1], sign * r[4], 0.0];
-    let n = (ny[0] * ny[0] + ny[1] * ny[1]).sqrt().max(1e-9);
-    let n = [ny[0] / n, ny[1] / n, 0.0];
-    ([c[0] + n[0] * h[1], c[1] + n[1] * h[1], c[2]], n)
+    let (axis, sign) = match at {
+        HoldAt::Front => (0, 1.0),
+        HoldAt::Side => (1, if side == 0 { 1.0 } else { -1.0 }),
+    };
+    let a = [sign * r[axis], sign * r[3 + axis]];
+    let len = (a[0] * a[0] + a[1] * a[1]).sqrt().max(1e-9);
+    let n = [a[0] / len, a[1] / len, 0.0];
+    ([c[0] + n[0] * h[axis], c[1] + n[1] * h[axis], c[2]], n)
 }
 
 /// Least outward shoulder roll (rad) while the wrist goes around an object beside the torso.
@@ -884,10 +874,7 @@ pub fn wrist_torso_hold(world: &mut World, p: &HoldParams) -> Result<Vec<Stage>,
     let sign = if side == 0 { 1.0 } else { -1.0 };
     let c = world.sim.xpos(obj.body);
     let oyaw = body_yaw(world.sim.xquat(obj.body));
-    let (face, n) = match p.at {
-        HoldAt::Front => torso_front(world, side),
-        HoldAt::Side => torso_side(world, side),
-    };
+    let (face, n) = torso_face(world, side, p.at);
     let half = half_extent_along(&obj.shape, oyaw, [n[0], n[1]]);
     // Gap between the object's back face and the torso's face, along the normal.
     let gap = (c[0] - face[0]) * n[0] + (c[1] - face[1]) * n[1] - half;
@@ -905,7 +892,7 @@ pub fn wrist_torso_hold(world: &mut World, p: &HoldParams) -> Result<Vec<Stage>,
         HoldAt::Front => rot_z(n[1].atan2(n[0]) - sign * std::f64::consts::FRAC_PI_2),
         // Forearm along the torso's side: the gripper points forward.
         HoldAt::Side => {
-            let (_, front) = torso_front(world, side);
+            let (_, front) = torso_face(world, side, HoldAt::Front);
             rot_z(front[1].atan2(front[0]))
         }
     };

@@ -259,6 +259,15 @@ impl World {
         ]
     }
 
+    /// A world point in the pelvis's heading frame (the inverse of [`World::pelvis_to_world`]).
+    pub fn world_to_pelvis(&self, p: [f64; 3]) -> [f64; 3] {
+        let o = self.sim.xpos(self.pelvis);
+        let yaw = crate::primitive::body_yaw(self.sim.xquat(self.pelvis));
+        let (s, c) = yaw.sin_cos();
+        let d = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
+        [c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]]
+    }
+
     /// Touch force on an arm frame's zone (N).
     pub fn zone_force(&self, side: usize, frame: ArmFrame) -> f64 {
         self.zones[side.min(1)][frame as usize].0.read(&self.sim)

@@ -433,8 +433,7 @@ impl Sequencer {
                 let (d, yaw) = reach_error(world, r)?;
                 let dist = d[0].hypot(d[1]);
                 let timeout = timeout.unwrap_or(REACH_TIMEOUT_S);
-                let steer =
-                    (HEADING_GAIN * wrap_angle(a.heading - yaw)).clamp(-MAX_STEER, MAX_STEER);
+                let steer = heading_rate(a.heading, yaw);
                 let (cx, cy) = if dist <= r.tolerance {
                     let since = *a.still_since.get_or_insert(time);
                     if time - since >= wbhold_task::REACH_SETTLE_S {
@@ -474,8 +473,7 @@ impl Sequencer {
                     // policy curve).
                     a.steered_at = world.sim.time();
                     let yaw = primitive::body_yaw(world.sim.xquat(world.pelvis));
-                    let err = wrap_angle(a.heading - yaw);
-                    let rate = (HEADING_GAIN * err).clamp(-MAX_STEER, MAX_STEER);
+                    let rate = heading_rate(a.heading, yaw);
                     if let Err(e) = world.set_walk_command(w.policy, w.vx, w.vy, rate) {
                         return Some(Err(format!("steering: {e}")));
                     }
@@ -626,15 +624,16 @@ pub const REACH_MIN_SPEED: f64 = 0.2;
 /// Default timeout of a walk to an object (s).
 pub const REACH_TIMEOUT_S: f64 = 20.0;
 
+/// The yaw-rate command that holds a walk's `heading` (rad) at pelvis yaw `yaw`.
+fn heading_rate(heading: f64, yaw: f64) -> f64 {
+    (HEADING_GAIN * wrap_angle(heading - yaw)).clamp(-MAX_STEER, MAX_STEER)
+}
+
 /// How far the robot still has to go (m, in its heading frame) for a walk to an object, and its
 /// heading (rad).
 fn reach_error(world: &World, r: &wbhold_task::WalkTarget) -> Option<([f64; 2], f64)> {
     let body = world.object_body(&r.object)?;
-    let o = world.sim.xpos(body);
-    let p = world.sim.xpos(world.pelvis);
+    let rel = world.world_to_pelvis(world.sim.xpos(body));
     let yaw = primitive::body_yaw(world.sim.xquat(world.pelvis));
-    let (sn, cs) = yaw.sin_cos();
-    let (dx, dy) = (o[0] - p[0], o[1] - p[1]);
-    let rel = [cs * dx + sn * dy, -sn * dx + cs * dy];
     Some(([rel[0] - r.at[0], rel[1] - r.at[1]], yaw))
 }

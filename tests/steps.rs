@@ -198,11 +198,7 @@ tolerance = 0.03
     // The cube (1.2, 0.15) now sits 0.5 m ahead and 5 cm to the left of the pelvis, in its
     // heading frame: the robot walked ≈ 0.8 m forward and stepped ≈ 10 cm left.
     let p = world.sim.xpos(world.pelvis);
-    let yaw = body_yaw(world.sim.xquat(world.pelvis));
-    let o = world.sim.xpos(world.object_body("cube").unwrap());
-    let (s, c) = yaw.sin_cos();
-    let (dx, dy) = (o[0] - p[0], o[1] - p[1]);
-    let rel = [c * dx + s * dy, -s * dx + c * dy];
+    let rel = world.world_to_pelvis(world.sim.xpos(world.object_body("cube").unwrap()));
     assert!(
         (rel[0] - 0.5).abs() < 0.05 && (rel[1] - 0.05).abs() < 0.05,
         "cube at {rel:?} in the robot's frame"
