@@ -21,6 +21,7 @@ use wbhold_kin::{
     Pose, PostureTask,
 };
 use wbhold_sim::Sim;
+use wbhold_sim::variant::Robot;
 
 /// The seven joints of each arm (left, right), as in [`wbhold_sim::g1::G1_UPPER_JOINTS`].
 pub fn arm_joints(side: usize) -> [&'static str; 7] {
@@ -91,25 +92,21 @@ impl ArmFrame {
         }
     }
     /// The touch sensors whose sum is this frame's contact force (the links a contact on it
-    /// can land on).
-    pub fn sensors(self, side: usize) -> Vec<String> {
+    /// can land on), for the robot the model was composed as.
+    pub fn sensors(self, robot: &Robot, side: usize) -> Vec<String> {
         let s = wbhold_control::SIDES[side.min(1)];
-        match self {
-            ArmFrame::Pinch => vec![
-                format!("touch_{s}_gripper_left_pad"),
-                format!("touch_{s}_gripper_right_pad"),
-            ],
-            ArmFrame::Wrist => vec![
-                format!("touch_{s}_wrist_roll"),
-                format!("touch_{s}_wrist_pitch"),
-                format!("touch_{s}_wrist"),
-                format!("touch_{s}_gripper_mount"),
-            ],
-            ArmFrame::Forearm => vec![
-                format!("touch_{s}_forearm"),
-                format!("touch_{s}_wrist_roll"),
-            ],
-        }
+        let hand = robot.hands[side.min(1)];
+        let wrist = robot.body.wrist_zones.iter().map(|z| z.zone);
+        let zones: Vec<&str> = match self {
+            ArmFrame::Pinch => hand
+                .grasp_sides
+                .iter()
+                .flat_map(|g| g.iter().copied())
+                .collect(),
+            ArmFrame::Wrist => wrist.chain(hand.mount_zone).collect(),
+            ArmFrame::Forearm => std::iter::once("forearm").chain(wrist.take(1)).collect(),
+        };
+        zones.iter().map(|z| format!("touch_{s}_{z}")).collect()
     }
 }
 
@@ -193,6 +190,9 @@ pub struct ArmDriver {
     sites: [usize; 3],
     /// The arm's joint positions at start-up (the home pose).
     pub home: [f64; 7],
+    /// The body's orientation weight and tolerance ([`wbhold_sim::variant::BodyDesc`]).
+    orientation_weight: f64,
+    orientation_tolerance: f64,
 }
 
 impl ArmDriver {
@@ -239,6 +239,8 @@ impl ArmDriver {
             press_force_filtered: 0.0,
             sites,
             home,
+            orientation_weight: sim.robot().body.orientation_weight,
+            orientation_tolerance: sim.robot().body.orientation_tolerance,
         })
     }
 
@@ -314,8 +316,9 @@ impl ArmDriver {
         iterations: usize,
     ) -> Result<(f64, f64), PlanError> {
         let frame = self.frame(f);
+        let orientation_cost = orientation_cost.max(0.0) * self.orientation_weight;
         let mut reach = FrameTask::new(&self.cfg, frame)
-            .and_then(|t| t.with_costs(1.0, orientation_cost.max(0.0)))
+            .and_then(|t| t.with_costs(1.0, orientation_cost))
             .and_then(|t| t.with_lm_damping(1e-3))
             .map_err(ik_err)?;
         reach.set_target(target).map_err(ik_err)?;
@@ -371,7 +374,7 @@ impl ArmDriver {
             last = self.solve(kp.frame, Pose { pos, rot }, kp.orientation_cost, iters)?;
             points.push(self.cfg.joint_positions_vec());
         }
-        if last.0 > tolerance || last.1 > 0.087 {
+        if last.0 > tolerance || last.1 > self.orientation_tolerance {
             return Err(PlanError::Unreachable {
                 position: last.0,
                 orientation: last.1,
@@ -398,7 +401,7 @@ impl ArmDriver {
         let q0 = self.reference(upper);
         self.posture.set_target(&q0).map_err(ik_err)?;
         let (p, o) = self.solve(kp.frame, kp.pose, kp.orientation_cost, 200)?;
-        if p > tolerance || o > 0.087 {
+        if p > tolerance || o > self.orientation_tolerance {
             return Err(PlanError::Unreachable {
                 position: p,
                 orientation: o,
@@ -433,8 +436,8 @@ impl ArmDriver {
         normal: [f64; 3],
         params: AdmittanceParams,
     ) -> Result<(), PlanError> {
-        let sensors =
-            SensorSum::new(sim, &f.sensors(self.side)).map_err(|e| PlanError::Ik(e.to_string()))?;
+        let sensors = SensorSum::new(sim, &f.sensors(sim.robot(), self.side))
+            .map_err(|e| PlanError::Ik(e.to_string()))?;
         let dqdx = self.linearize(sim, upper, f, normal)?;
         self.motion = Motion::Press {
             q0: self.reference(upper),

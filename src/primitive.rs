@@ -683,10 +683,11 @@ pub fn gripper_place(world: &mut World, p: &PlaceParams) -> Result<Vec<Stage>, S
                 side,
                 mode: GripMode::Position(0.0),
                 rate: Some(0.6),
-                wait: GripWait::Time(1.2),
+                wait: GripWait::Time(world.control.grippers.hand(side).release_time),
             });
         }
     }
+    let [back, up] = world.control.grippers.hand(side).retract;
     stages.push(Stage::Move {
         name: "retract",
         side,
@@ -698,9 +699,9 @@ pub fn gripper_place(world: &mut World, p: &PlaceParams) -> Result<Vec<Stage>, S
                 frame: ArmFrame::Pinch,
                 pose: Pose {
                     pos: [
-                        pinch[0] - 0.04 * yaw.cos(),
-                        pinch[1] - 0.04 * yaw.sin(),
-                        pinch[2] + 0.06,
+                        pinch[0] - back * yaw.cos(),
+                        pinch[1] - back * yaw.sin(),
+                        pinch[2] + up,
                     ],
                     rot,
                 },

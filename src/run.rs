@@ -193,7 +193,7 @@ impl World {
             let mut z = Vec::with_capacity(3);
             for f in [ArmFrame::Pinch, ArmFrame::Wrist, ArmFrame::Forearm] {
                 z.push((
-                    SensorSum::new(&sim, &f.sensors(side))?,
+                    SensorSum::new(&sim, &f.sensors(sim.robot(), side))?,
                     sim.site_id(&f.site(side))?,
                 ));
             }

@@ -28,9 +28,11 @@ fn composed_scene_has_every_named_element() {
     }
     assert_eq!(sim.nu(), 31, "29 G1 motors + 2 gripper actuators");
     let sensors = sim.sensor_names();
-    for s in wbhold_sim::scene::TOUCH_ZONES {
+    let zones = wbhold_sim::scene::touch_zones(sim.robot());
+    assert_eq!(zones.len(), 18, "torso 2 + 8 per arm");
+    for s in zones {
         assert!(
-            sensors.iter().any(|n| n == s.sensor),
+            sensors.contains(&s.sensor),
             "touch sensor {} missing",
             s.sensor
         );

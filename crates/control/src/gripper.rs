@@ -1,10 +1,13 @@
-//! The two 2F-85 grippers: position mode (a closure in [0, 1], rate-limited) and force mode
-//! (close until the pad touch sensors read a target grip force, then hold it).
+//! The two hands: position mode (a closure in [0, 1], rate-limited) and force mode (close until
+//! the touch sensors of both grasp sides read a target force, then hold it), for any hand the
+//! model was composed with ([`wbhold_sim::variant`]).
 //!
 //! menagerie's 2F-85 actuator takes ctrl 0 (open) … 255 (closed); its force is limited by the
-//! actuator's own force range, so "closed" in position mode means squeezing at that limit.
+//! actuator's own force range, so "closed" in position mode means squeezing at that limit. The
+//! Allegro's 16 position actuators go from the open posture to the power or pinch posture.
 use crate::ControlError;
 use wbhold_sim::Sim;
+use wbhold_sim::variant::HandDesc;
 
 /// Left = 0, right = 1.
 pub const SIDES: [&str; 2] = ["left", "right"];
@@ -19,13 +22,93 @@ pub enum GripMode {
     Force { newtons: f64 },
 }
 
-/// The pair of grippers, looked up by name once.
+/// Which grasp posture a hand closes to (a parallel gripper has one).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Synergy {
+    /// All fingers wrap the object, the thumb opposes them.
+    #[default]
+    Power,
+    /// Thumb and index fingertips meet.
+    Pinch,
+}
+
+/// Most actuators a hand has (the Allegro's 16).
+const MAX_ACTUATORS: usize = 16;
+/// Most touch zones on one side of a grasp (the Allegro's three fingertips).
+const MAX_SIDE_ZONES: usize = 3;
+
+/// One hand, resolved from its [`HandDesc`] once: actuators and the touch sensors of the two
+/// opposing sides of a grasp.
+#[derive(Debug, Clone)]
+struct Hand {
+    desc: &'static HandDesc,
+    actuators: [usize; MAX_ACTUATORS],
+    /// sensordata addresses of each grasp side's zones, and how many there are.
+    sides: [[usize; MAX_SIDE_ZONES]; 2],
+    n_side: [usize; 2],
+}
+
+impl Hand {
+    fn new(sim: &Sim, side: &str, desc: &'static HandDesc) -> Result<Hand, ControlError> {
+        let mut actuators = [0; MAX_ACTUATORS];
+        if desc.actuators.len() > MAX_ACTUATORS {
+            return Err(ControlError::Config(format!(
+                "{} has {} actuators, at most {MAX_ACTUATORS} are supported",
+                desc.effector.as_str(),
+                desc.actuators.len()
+            )));
+        }
+        for (a, name) in actuators.iter_mut().zip(desc.actuators) {
+            *a = sim.actuator_id(&desc.name(side, name))?;
+        }
+        let mut sides = [[0; MAX_SIDE_ZONES]; 2];
+        let mut n_side = [0; 2];
+        for (g, zones) in desc.grasp_sides.iter().enumerate() {
+            n_side[g] = zones.len().min(MAX_SIDE_ZONES);
+            for (adr, zone) in sides[g].iter_mut().zip(zones.iter()) {
+                *adr = sim.sensor(&format!("touch_{side}_{zone}"))?.adr;
+            }
+        }
+        Ok(Hand {
+            desc,
+            actuators,
+            sides,
+            n_side,
+        })
+    }
+
+    /// Normal force on each grasp side (N): the sum over its zones.
+    fn side_forces(&self, sim: &Sim) -> [f64; 2] {
+        let s = sim.sensordata();
+        std::array::from_fn(|g| self.sides[g][..self.n_side[g]].iter().map(|&a| s[a]).sum())
+    }
+
+    /// Writes the actuator commands for a closure in [0, 1] towards a posture.
+    fn write(&self, closure: f64, synergy: Synergy, cmd: &mut [f64]) {
+        let closed = match synergy {
+            Synergy::Power => self.desc.power,
+            Synergy::Pinch => self.desc.pinch_posture,
+        };
+        for (i, &a) in self.actuators[..self.desc.actuators.len()]
+            .iter()
+            .enumerate()
+        {
+            let open = self.desc.open[i];
+            cmd[a] = open + closure * (closed[i] - open);
+        }
+    }
+}
+
+/// The two hands (any [`HandDesc`]: 2F-85, Allegro, none), looked up by name once.
+///
+/// A closure c in [0, 1] commands every actuator to open + c·(closed − open), towards the
+/// selected [`Synergy`]'s posture; force mode regulates c until the two grasp sides press with
+/// the target force.
 #[derive(Debug, Clone)]
 pub struct Grippers {
-    pub actuators: [usize; 2],
-    /// sensordata addresses of the two pad touch sensors of each gripper.
-    pub pads: [[usize; 2]; 2],
+    hands: [Hand; 2],
     pub mode: [GripMode; 2],
+    pub synergy: [Synergy; 2],
     /// The closure command being sent, per side, in [0, 1].
     pub closure: [f64; 2],
     /// Closure rate limit (1/s): 0 → 1 in `1/rate` seconds.
@@ -37,18 +120,14 @@ pub struct Grippers {
 
 impl Grippers {
     pub fn new(sim: &Sim) -> Result<Grippers, ControlError> {
-        let mut pads = [[0; 2]; 2];
-        let mut actuators = [0; 2];
-        for (s, side) in SIDES.iter().enumerate() {
-            actuators[s] = sim.actuator_id(&format!("{side}_gripper_fingers_actuator"))?;
-            for (p, pad) in ["left", "right"].iter().enumerate() {
-                pads[s][p] = sim.sensor(&format!("touch_{side}_gripper_{pad}_pad"))?.adr;
-            }
-        }
+        let robot = sim.robot();
         Ok(Grippers {
-            actuators,
-            pads,
+            hands: [
+                Hand::new(sim, SIDES[0], robot.hands[0])?,
+                Hand::new(sim, SIDES[1], robot.hands[1])?,
+            ],
             mode: [GripMode::Position(0.0); 2],
+            synergy: [Synergy::Power; 2],
             closure: [0.0; 2],
             rate: 2.0,
             force_ki: 0.02,
@@ -56,16 +135,22 @@ impl Grippers {
         })
     }
 
-    /// Mean normal force on the two pads of a side (N).
-    pub fn grip_force(&self, sim: &Sim, side: usize) -> f64 {
-        let s = sim.sensordata();
-        0.5 * (s[self.pads[side][0]] + s[self.pads[side][1]])
+    /// The hand on a side.
+    pub fn hand(&self, side: usize) -> &'static HandDesc {
+        self.hands[side.min(1)].desc
     }
 
-    /// Smallest of the two pad forces of a side (N): both pads touching means a grasp.
+    /// Mean normal force of the two grasp sides of a hand (N).
+    pub fn grip_force(&self, sim: &Sim, side: usize) -> f64 {
+        let [a, b] = self.hands[side].side_forces(sim);
+        0.5 * (a + b)
+    }
+
+    /// Smaller of the two grasp sides' forces (N): both sides touching means a grasp (0 for a
+    /// hand with nothing to grasp with).
     pub fn min_pad_force(&self, sim: &Sim, side: usize) -> f64 {
-        let s = sim.sensordata();
-        s[self.pads[side][0]].min(s[self.pads[side][1]])
+        let [a, b] = self.hands[side].side_forces(sim);
+        a.min(b)
     }
 
     /// One control tick: updates the closure commands and writes the actuators.
@@ -78,7 +163,7 @@ impl Grippers {
                 GripMode::Force { newtons } => {
                     let f = self.grip_force(sim, side);
                     if self.min_pad_force(sim, side) < 0.05 * newtons.max(0.1) {
-                        // Not yet touching with both pads: close at the rate limit.
+                        // Not yet touching on both sides: close at the rate limit.
                         c + step
                     } else {
                         c + (self.force_ki * (newtons - f) * self.dt).clamp(-step, step)
@@ -86,7 +171,7 @@ impl Grippers {
                 }
             }
             .clamp(0.0, 1.0);
-            cmd[self.actuators[side]] = 255.0 * self.closure[side];
+            self.hands[side].write(self.closure[side], self.synergy[side], cmd);
         }
     }
 }

@@ -21,7 +21,7 @@ mod standing;
 pub mod traj;
 mod upper;
 pub use admittance::{Admittance, AdmittanceParams};
-pub use gripper::{GripMode, Grippers, SIDES};
+pub use gripper::{GripMode, Grippers, SIDES, Synergy};
 pub use standing::{StandConfig, StandingController};
 pub use upper::{CASCADE_GAINS, CascadeGains, UpperBodyController, Variant};
 
@@ -45,6 +45,9 @@ pub struct JointSlot {
     pub actuator: usize,
     /// Symmetric torque limit (N·m), from the actuator's control range.
     pub tau_max: f64,
+    /// A placeholder joint (not on the robot, [`wbhold_sim::Model::is_placeholder_joint`]):
+    /// controllers send it no torque.
+    pub placeholder: bool,
 }
 
 /// A set of actuated joints, looked up by name once.
@@ -69,6 +72,7 @@ impl JointGroup {
                 dof: j.dof,
                 actuator,
                 tau_max,
+                placeholder: sim.is_placeholder_joint(name)?,
             });
         }
         Ok(JointGroup { joints })

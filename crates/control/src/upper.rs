@@ -150,6 +150,10 @@ impl UpperBodyController {
         }
         let dt = self.dt;
         for (i, j) in self.group.joints.iter().enumerate() {
+            if j.placeholder {
+                cmd[j.actuator] = 0.0;
+                continue;
+            }
             let (q, v) = (sim.qpos()[j.qpos], sim.qvel()[j.dof]);
             let g = self.gains[i];
             let e = self.target[i] - q;

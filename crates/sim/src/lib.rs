@@ -10,6 +10,7 @@ mod kinematics;
 mod model;
 pub mod scene;
 mod sim;
+pub mod variant;
 
 pub use assets::Assets;
 pub use error::SimError;
@@ -33,5 +34,5 @@ pub fn build_with(
     check_mujoco_version()?;
     let mut spec = scene::compose_with(assets, task, opts)?;
     let model = scene::compile(&mut spec)?;
-    Sim::new(model)
+    Ok(Sim::new(model)?.with_robot(variant::Robot::of(&task.robot)))
 }

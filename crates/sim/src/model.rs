@@ -2,6 +2,7 @@
 //! Joints, bodies, sites and sensors are looked up by name once at start-up; everything
 //! downstream keeps the indices.
 use crate::SimError;
+use crate::variant::Robot;
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::{MjtGeomBase, MjtObjBase};
 use std::sync::Arc;
@@ -68,6 +69,8 @@ pub enum GeomKind {
 #[derive(Clone)]
 pub struct Model {
     pub(crate) inner: Arc<MjModel>,
+    /// The variant it was composed as (body and end-effectors).
+    pub(crate) robot: Robot,
 }
 
 impl std::fmt::Debug for Model {
@@ -84,7 +87,24 @@ impl Model {
     pub fn new(model: MjModel) -> Model {
         Model {
             inner: Arc::new(model),
+            robot: Robot::default(),
         }
+    }
+
+    /// The variant this model was composed as.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// A joint that exists only to keep the 29-motor layout (the 23-DoF's placeholders on dummy
+    /// bodies hung from the world): not on the pelvis's kinematic tree. Such joints get no
+    /// torque and are not moved by the IK.
+    pub fn is_placeholder_joint(&self, name: &str) -> Result<bool, SimError> {
+        let j = self.id(MjtObjBase::mjOBJ_JOINT, "joint", name)?;
+        let pelvis = self.body_id("pelvis")?;
+        let m = &*self.inner;
+        let body = m.jnt_bodyid()[j] as usize;
+        Ok(m.body_rootid()[body] != m.body_rootid()[pelvis])
     }
 
     pub fn raw(&self) -> &MjModel {
@@ -147,6 +167,13 @@ impl Model {
             n
         }
     }
+    /// Names of the mesh assets.
+    pub fn mesh_names(&self) -> Vec<String> {
+        (0..self.inner.ffi().nmesh as usize)
+            .map(|i| self.name_of(MjtObjBase::mjOBJ_MESH, i))
+            .collect()
+    }
+
     pub fn body_names(&self) -> Vec<String> {
         (0..self.nbody()).map(|i| self.body_name(i)).collect()
     }

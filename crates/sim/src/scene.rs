@@ -1,8 +1,10 @@
 //! Composing the wbhold scene with MuJoCo's model-editing API (MjSpec).
 //!
-//! menagerie G1 (29 DoF) + a Robotiq 2F-85 on each `*_wrist_yaw_link` (the G1's visual rubber
-//! hand is dropped), pinch sites, torque-motor actuators with the G1's torque limits, touch
+//! A G1 body (menagerie's 29-DoF or Unitree's 23-DoF) + an end-effector on each arm's hand link
+//! (2F-85, Allegro or none; the body's own rubber hand is dropped for a mounted one), pinch sites, torque-motor actuators with the G1's torque limits, touch
 //! sensors on site zones, a floor, the task's objects and static props.
+use crate::g1::{G1_LEG_JOINTS, G1_UPPER_JOINTS};
+use crate::variant::{BodyDesc, Robot};
 use crate::{Assets, SimError};
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_editing::{MjsBody, MjsSite};
@@ -10,125 +12,68 @@ use mujoco_rs::wrappers::mj_model::{MjtGeomBase, MjtObjBase};
 use std::path::Path;
 use wbhold_task::{PropKind, Shape, TaskFile};
 
-/// Where the pinch point sits on each wrist_yaw_link (+x, metres): the 2F-85's mount offset
-/// (0.0415, where menagerie puts the rubber hand) plus its base_mount→pinch distance
+/// Where the 2F-85's pinch point sits on the 29-DoF's wrist_yaw_link (+x, metres): the mount
+/// offset (0.0415, where menagerie puts the rubber hand) plus its base_mount→pinch distance
 /// (0.007 + 0.0038 + 0.145).
 pub const PINCH_OFFSET_X: f64 = 0.0415 + 0.007 + 0.0038 + 0.145;
-/// Gripper mount on the wrist: +x offset, and the rotation that takes the gripper's approach
-/// axis (+z) to the wrist's +x with the fingers closing along the wrist's y axis.
-const GRIPPER_MOUNT_POS: [f64; 3] = [0.0415, 0.0, 0.0];
-const GRIPPER_MOUNT_QUAT: [f64; 4] = [0.5, 0.5, 0.5, 0.5];
 
 /// Arms of the robot, in the order used everywhere.
 pub const SIDES: [&str; 2] = ["left", "right"];
 
 /// A touch zone: a box site enclosing (part of) a body's collision geometry, and the touch sensor
 /// reading the normal force of the contacts inside it.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TouchZone {
-    /// Sensor name (`touch_<zone>`); the site is `<zone>_touch_site`.
-    pub sensor: &'static str,
-    pub body: &'static str,
+    /// Sensor name (`touch_<zone>`); the site is `<sensor>_site`.
+    pub sensor: String,
+    pub body: String,
     /// Keep only the part of the body with y > 0 (`Some(true)`) or y < 0 (`Some(false)`).
     pub lateral: Option<bool>,
 }
 
-/// The touch zones of the paper's Fig. 1b: lateral torso, upper arms, forearms, wrists, pads —
-/// and the links between forearm and gripper (wrist roll, wrist pitch, gripper mount), so a
-/// contact anywhere along the forearm–wrist is felt (a touch sensor only counts contacts on its
-/// own body).
-pub const TOUCH_ZONES: [TouchZone; 18] = [
-    TouchZone {
-        sensor: "touch_torso_left",
-        body: "torso_link",
-        lateral: Some(true),
-    },
-    TouchZone {
-        sensor: "touch_torso_right",
-        body: "torso_link",
-        lateral: Some(false),
-    },
-    TouchZone {
-        sensor: "touch_left_upper_arm",
-        body: "left_shoulder_yaw_link",
-        lateral: None,
-    },
-    TouchZone {
-        sensor: "touch_right_upper_arm",
-        body: "right_shoulder_yaw_link",
-        lateral: None,
-    },
-    TouchZone {
-        sensor: "touch_left_forearm",
-        body: "left_elbow_link",
-        lateral: None,
-    },
-    TouchZone {
-        sensor: "touch_right_forearm",
-        body: "right_elbow_link",
-        lateral: None,
-    },
-    TouchZone {
-        sensor: "touch_left_wrist",
-        body: "left_wrist_yaw_link",
-        lateral: None,
-    },
-    TouchZone {
-        sensor: "touch_right_wrist",
-        body: "right_wrist_yaw_link",
-        lateral: None,
-    },
-    TouchZone {
-        sensor: "touch_left_wrist_roll",
-        body: "left_wrist_roll_link",
-        lateral: None,
-    },
-    TouchZone {
-        sensor: "touch_left_wrist_pitch",
-        body: "left_wrist_pitch_link",
-        lateral: None,
-    },
-    TouchZone {
-        sensor: "touch_left_gripper_mount",
-        body: "left_gripper_base_mount",
-        lateral: None,
-    },
-    TouchZone {
-        sensor: "touch_right_wrist_roll",
-        body: "right_wrist_roll_link",
-        lateral: None,
-    },
-    TouchZone {
-        sensor: "touch_right_wrist_pitch",
-        body: "right_wrist_pitch_link",
-        lateral: None,
-    },
-    TouchZone {
-        sensor: "touch_right_gripper_mount",
-        body: "right_gripper_base_mount",
-        lateral: None,
-    },
-    TouchZone {
-        sensor: "touch_left_gripper_left_pad",
-        body: "left_gripper_left_pad",
-        lateral: None,
-    },
-    TouchZone {
-        sensor: "touch_left_gripper_right_pad",
-        body: "left_gripper_right_pad",
-        lateral: None,
-    },
-    TouchZone {
-        sensor: "touch_right_gripper_left_pad",
-        body: "right_gripper_left_pad",
-        lateral: None,
-    },
-    TouchZone {
-        sensor: "touch_right_gripper_right_pad",
-        body: "right_gripper_right_pad",
-        lateral: None,
-    },
-];
+/// The touch zones of the paper's Fig. 1b for a robot: lateral torso, upper arms, forearms,
+/// the links between forearm and hand (the body's wrist zones), and the hand's own zones
+/// (mount, pads or fingertips). A touch sensor only counts contacts on its own body, so every
+/// link a held object can touch gets one.
+pub fn touch_zones(robot: &Robot) -> Vec<TouchZone> {
+    let zone = |sensor: String, body: String, lateral| TouchZone {
+        sensor,
+        body,
+        lateral,
+    };
+    let mut zones = vec![
+        zone("touch_torso_left".into(), "torso_link".into(), Some(true)),
+        zone("touch_torso_right".into(), "torso_link".into(), Some(false)),
+    ];
+    for (s, side) in SIDES.iter().enumerate() {
+        zones.push(zone(
+            format!("touch_{side}_upper_arm"),
+            format!("{side}_shoulder_yaw_link"),
+            None,
+        ));
+        zones.push(zone(
+            format!("touch_{side}_forearm"),
+            format!("{side}_elbow_link"),
+            None,
+        ));
+        for z in robot.body.wrist_zones {
+            zones.push(zone(
+                format!("touch_{side}_{}", z.zone),
+                format!("{side}_{}", z.body),
+                None,
+            ));
+        }
+        let hand = robot.hands[s];
+        for z in hand.zones {
+            zones.push(zone(
+                format!("touch_{side}_{}", z.zone),
+                hand.name(side, z.body),
+                None,
+            ));
+        }
+    }
+    zones
+}
 
 /// Margin added around a touch zone's geometry (m), so contacts on the surface are inside.
 const TOUCH_MARGIN: f64 = 0.006;
@@ -157,74 +102,50 @@ pub fn compose_with(
     task: &TaskFile,
     opts: SceneOptions,
 ) -> Result<MjSpec, SimError> {
-    let g1_dir = assets.verified_dir("unitree_g1/")?;
-    let gripper_dir = assets.verified_dir("robotiq_2f85/")?;
-    let mut spec = load_spec(&g1_dir.join("g1.xml"))?;
-    spec.set_modelname("wbhold_g1_2f85");
+    let robot = Robot::of(&task.robot);
+    let body_dir = assets.verified_dir(robot.body.dir)?;
+    let mut spec = load_spec(&body_dir.join(robot.body.file))?;
+    spec.set_modelname(&format!(
+        "wbhold_{}_{}_{}",
+        robot.body.body.as_str(),
+        robot.hands[0].effector.as_str(),
+        robot.hands[1].effector.as_str()
+    ));
 
     {
-        // The 2F-85 needs an elliptic cone and impratio 10 for stable grasps (its own scene sets
-        // them); setting them before attaching avoids an attach conflict.
+        // The 2F-85 and the Allegro need an elliptic cone and impratio 10 for stable grasps
+        // (their own scenes set them); setting them before attaching avoids an attach conflict.
         let opt = spec.option_mut();
         opt.timestep = task.sim.timestep;
         opt.cone = mujoco_rs::mujoco_c::mjtCone::mjCONE_ELLIPTIC as i32;
         opt.impratio = 10.0;
         opt.integrator = mujoco_rs::mujoco_c::mjtIntegrator::mjINT_IMPLICITFAST as i32;
     }
-    drop_rubber_hands(&mut spec)?;
     delete_all_keys(&mut spec)?;
-    for side in SIDES {
-        let mut gripper = load_spec(&gripper_dir.join("2f85.xml"))?;
-        let wrist_name = format!("{side}_wrist_yaw_link");
-        let wrist = body_mut(&mut spec, &wrist_name)?;
-        let frame = wrist.add_frame();
-        frame
-            .with_pos(GRIPPER_MOUNT_POS)
-            .with_quat(GRIPPER_MOUNT_QUAT);
-        frame
-            .attach_by_deep_copy(&mut gripper, &format!("{side}_gripper_"), "")
-            .map_err(|e| SimError::spec(format!("attaching the 2F-85 to {wrist_name}"), e))?;
-        let wrist = body_mut(&mut spec, &wrist_name)?;
-        let site = wrist.add_site();
-        site.with_pos([PINCH_OFFSET_X, 0.0, 0.0])
-            .with_size([0.006, 0.0, 0.0])
-            .with_rgba([0.9, 0.1, 0.1, 1.0]);
-        site.set_group(4);
-        site.set_name(&format!("{side}_pinch"))
-            .map_err(|e| SimError::spec("naming the pinch site", e))?;
-        // A wrist force/torque sensor between the wrist and the gripper (the load a placed
-        // object takes off the hand): 3-axis force in the mount frame.
-        let mount_name = format!("{side}_gripper_base_mount");
-        let mount = body_mut(&mut spec, &mount_name)?;
-        let ft = mount.add_site();
-        ft.with_size([0.005, 0.0, 0.0]);
-        ft.set_group(4);
-        let ft_site = format!("{side}_wrist_ft_site");
-        ft.set_name(&ft_site)
-            .map_err(|e| SimError::spec("naming the wrist F/T site", e))?;
-        let sensor = spec.add_sensor();
-        sensor.set_type(mujoco_rs::mujoco_c::mjtSensor::mjSENS_FORCE);
-        sensor.set_objtype(MjtObjBase::mjOBJ_SITE);
-        sensor.set_objname(&ft_site);
-        sensor
-            .set_name(&format!("{side}_wrist_force"))
-            .map_err(|e| SimError::spec("naming the wrist force sensor", e))?;
+    for (name, body, pos) in robot.body.extra_sites {
+        let site = body_mut(&mut spec, body)?.add_site();
+        site.with_pos(*pos).with_size([0.01, 0.0, 0.0]);
+        site.set_name(name)
+            .map_err(|e| SimError::spec(format!("adding the site {name}"), e))?;
+    }
+    for (s, side) in SIDES.iter().enumerate() {
+        mount_hand(assets, &mut spec, &robot, s, side)?;
     }
     motorize_g1(&mut spec)?;
     add_floor_and_lights(&mut spec)?;
     add_objects(&mut spec, task)?;
     add_props(&mut spec, task)?;
-    add_touch_sensors(&mut spec)?;
+    add_touch_sensors(&mut spec, &robot)?;
     if let Some(kg) = opts.pinch_load_kg.filter(|kg| *kg > 0.0) {
         // A welded child body (the wrist links carry explicit inertials, so a geom's mass would
         // be ignored): a 3 cm solid sphere of the given mass.
         let r: f64 = 0.03;
         let i = 0.4 * kg * r * r;
-        for side in SIDES {
-            let wrist = body_mut(&mut spec, &format!("{side}_wrist_yaw_link"))?;
+        for (s, side) in SIDES.iter().enumerate() {
+            let pinch = pinch_on_link(&robot, s);
+            let wrist = body_mut(&mut spec, &format!("{side}_{}", robot.body.hand_link))?;
             let load = wrist.add_body();
-            load.with_pos([PINCH_OFFSET_X, 0.0, 0.0])
-                .with_inertia([i, i, i]);
+            load.with_pos(pinch).with_inertia([i, i, i]);
             load.set_mass(kg);
             load.set_explicitinertial(true);
             load.set_name(&format!("{side}_pinch_load"))
@@ -292,20 +213,92 @@ fn body_mut<'a>(spec: &'a mut MjSpec, name: &str) -> Result<&'a mut MjsBody, Sim
     })
 }
 
-fn drop_rubber_hands(spec: &mut MjSpec) -> Result<(), SimError> {
-    while let Some(geom) = spec
-        .geom_iter_mut()
-        .find(|g| g.meshname().ends_with("_rubber_hand"))
-    {
+/// Removes the body's own (passive) hand from one arm: the geoms whose mesh name is
+/// `<side><own_hand_mesh>`, and the mesh.
+fn drop_own_hand(spec: &mut MjSpec, body: &BodyDesc, side: &str) -> Result<(), SimError> {
+    let mesh_name = format!("{side}{}", body.own_hand_mesh);
+    while let Some(geom) = spec.geom_iter_mut().find(|g| g.meshname() == mesh_name) {
         // SAFETY: the handle is live and deleted once; no other handle is kept.
-        unsafe { geom.delete() }.map_err(|e| SimError::spec("dropping the rubber hand", e))?;
+        unsafe { geom.delete() }.map_err(|e| SimError::spec("dropping the own hand", e))?;
     }
-    for name in ["left_rubber_hand", "right_rubber_hand"] {
-        if let Some(mesh) = spec.mesh_mut(name) {
-            // SAFETY: as above.
-            unsafe { mesh.delete() }.map_err(|e| SimError::spec("dropping a hand mesh", e))?;
+    if let Some(mesh) = spec.mesh_mut(&mesh_name) {
+        // SAFETY: as above.
+        unsafe { mesh.delete() }.map_err(|e| SimError::spec("dropping a hand mesh", e))?;
+    }
+    Ok(())
+}
+
+/// The grasp point in the hand link's frame.
+fn pinch_on_link(robot: &Robot, side: usize) -> [f64; 3] {
+    let p = robot.hands[side].pinch[side];
+    [robot.body.mount_x + p[0], p[1], p[2]]
+}
+
+/// Mounts one arm's end-effector on its hand link (replacing the body's own hand), with the
+/// pinch site and the wrist force sensor.
+fn mount_hand(
+    assets: &Assets,
+    spec: &mut MjSpec,
+    robot: &Robot,
+    s: usize,
+    side: &str,
+) -> Result<(), SimError> {
+    let hand = robot.hands[s];
+    let link_name = format!("{side}_{}", robot.body.hand_link);
+    if let Some(dir) = hand.dir {
+        drop_own_hand(spec, robot.body, side)?;
+        if let Some((radius, length)) = robot.body.wrist_capsule {
+            let link = body_mut(spec, &link_name)?;
+            let g = link.add_geom();
+            g.set_type(MjtGeomBase::mjGEOM_CAPSULE);
+            g.with_fromto([0.0, 0.0, 0.0, length, 0.0, 0.0])
+                .with_size([radius, 0.0, 0.0])
+                .with_rgba([0.7, 0.7, 0.7, 1.0]);
+            g.set_mass(0.0);
         }
+        let mut model = load_spec(&assets.verified_dir(dir)?.join(hand.files[s]))?;
+        let link = body_mut(spec, &link_name)?;
+        let frame = link.add_frame();
+        let m = hand.mount_pos[s];
+        frame
+            .with_pos([robot.body.mount_x + m[0], m[1], m[2]])
+            .with_quat(hand.mount_quat[s]);
+        frame
+            .attach_by_deep_copy(&mut model, &format!("{side}_{}", hand.prefix), "")
+            .map_err(|e| {
+                SimError::spec(
+                    format!("attaching {} to {link_name}", hand.effector.as_str()),
+                    e,
+                )
+            })?;
     }
+    let link = body_mut(spec, &link_name)?;
+    let site = link.add_site();
+    site.with_pos(pinch_on_link(robot, s))
+        .with_size([0.006, 0.0, 0.0])
+        .with_rgba([0.9, 0.1, 0.1, 1.0]);
+    site.set_group(4);
+    site.set_name(&format!("{side}_pinch"))
+        .map_err(|e| SimError::spec("naming the pinch site", e))?;
+    // A wrist force/torque sensor between the wrist and the hand (the load a placed object
+    // takes off the hand): 3-axis force in the mount frame.
+    let ft_body = match hand.ft_body {
+        Some(b) => hand.name(side, b),
+        None => link_name,
+    };
+    let ft = body_mut(spec, &ft_body)?.add_site();
+    ft.with_size([0.005, 0.0, 0.0]);
+    ft.set_group(4);
+    let ft_site = format!("{side}_wrist_ft_site");
+    ft.set_name(&ft_site)
+        .map_err(|e| SimError::spec("naming the wrist F/T site", e))?;
+    let sensor = spec.add_sensor();
+    sensor.set_type(mujoco_rs::mujoco_c::mjtSensor::mjSENS_FORCE);
+    sensor.set_objtype(MjtObjBase::mjOBJ_SITE);
+    sensor.set_objname(&ft_site);
+    sensor
+        .set_name(&format!("{side}_wrist_force"))
+        .map_err(|e| SimError::spec("naming the wrist force sensor", e))?;
     Ok(())
 }
 
@@ -323,14 +316,25 @@ fn motorize_g1(spec: &mut MjSpec) -> Result<(), SimError> {
     let mut ranges = Vec::new();
     for act in spec.actuator_iter() {
         let target = act.target().to_string();
-        if target.contains("_gripper_") {
-            continue;
+        // Only the body's own joint actuators (attached hands come with their own).
+        if G1_UPPER_JOINTS
+            .iter()
+            .chain(&G1_LEG_JOINTS)
+            .any(|j| *j == target)
+        {
+            let joint = spec.joint(&target).ok_or_else(|| SimError::MissingName {
+                kind: "joint",
+                name: target.clone(),
+            })?;
+            let range = *joint.actfrcrange();
+            // A joint without a torque limit (the 23-DoF's placeholders) keeps the file's range.
+            let range = if range[0] < range[1] {
+                range
+            } else {
+                *act.ctrlrange()
+            };
+            ranges.push((act.name().to_string(), range));
         }
-        let joint = spec.joint(&target).ok_or_else(|| SimError::MissingName {
-            kind: "joint",
-            name: target.clone(),
-        })?;
-        ranges.push((act.name().to_string(), *joint.actfrcrange()));
     }
     for (name, range) in ranges {
         let Some(act) = spec.actuator_mut(&name) else {
@@ -581,15 +585,15 @@ pub fn quat_rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
 }
 
 /// Sizes each touch zone from the compiled collision geometry, then adds its site and sensor.
-fn add_touch_sensors(spec: &mut MjSpec) -> Result<(), SimError> {
+fn add_touch_sensors(spec: &mut MjSpec, robot: &Robot) -> Result<(), SimError> {
     let model = compile(spec)?;
     let mut zones = Vec::new();
-    for zone in TOUCH_ZONES {
+    for zone in touch_zones(robot) {
         let body = model
-            .name_to_id(MjtObjBase::mjOBJ_BODY, zone.body)
+            .name_to_id(MjtObjBase::mjOBJ_BODY, &zone.body)
             .ok_or_else(|| SimError::MissingName {
                 kind: "body",
-                name: zone.body.to_string(),
+                name: zone.body.clone(),
             })?;
         let (c, h) = body_collision_box(&model, body, zone.lateral).ok_or_else(|| {
             SimError::Other(format!(
@@ -602,7 +606,7 @@ fn add_touch_sensors(spec: &mut MjSpec) -> Result<(), SimError> {
     drop(model);
     for (zone, c, h) in zones {
         let site_name = format!("{}_site", zone.sensor);
-        let body = body_mut(spec, zone.body)?;
+        let body = body_mut(spec, &zone.body)?;
         let site: &mut MjsSite = body.add_site();
         site.set_type(MjtGeomBase::mjGEOM_BOX);
         site.with_pos(c)
@@ -616,7 +620,7 @@ fn add_touch_sensors(spec: &mut MjSpec) -> Result<(), SimError> {
         sensor.set_objtype(MjtObjBase::mjOBJ_SITE);
         sensor.set_objname(&site_name);
         sensor
-            .set_name(zone.sensor)
+            .set_name(&zone.sensor)
             .map_err(|e| SimError::spec(format!("sensor {}", zone.sensor), e))?;
     }
     Ok(())

@@ -70,6 +70,12 @@ impl Sim {
         })
     }
 
+    /// Records the variant the model was composed as ([`crate::build`] does).
+    pub fn with_robot(mut self, robot: crate::variant::Robot) -> Sim {
+        self.model.robot = robot;
+        self
+    }
+
     pub fn model(&self) -> &Model {
         &self.model
     }

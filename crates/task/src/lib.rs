@@ -186,7 +186,9 @@ pub struct TaskMeta {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RobotOptions {
     pub body: RobotBody,
-    pub end_effector: EndEffector,
+    /// The end-effector on each arm (left, right): `end_effector` sets both,
+    /// `left_end_effector` / `right_end_effector` override one.
+    pub end_effectors: [EndEffector; 2],
     /// World position of the pelvis (free joint) at start, metres.
     pub base_pos: [f64; 3],
     /// Heading about +z at start, degrees (0 = facing +x).
@@ -220,13 +222,65 @@ impl UpperController {
 
 impl RobotOptions {
     pub const DEFAULT_BASE_POS: [f64; 3] = [0.0, 0.0, 0.793];
+
+    /// Why this robot cannot run `step`, if it cannot: a declared limit of the body or of the
+    /// step's arm's end-effector ([`RobotBody::limits`], [`EndEffector::limits`]), or a joint
+    /// the body lacks. The parser reports it at the step, so a task asks only for what its
+    /// variant can do.
+    pub fn cannot_run(&self, step: &Step) -> Option<String> {
+        let kind = step.kind_name();
+        let arm = match step {
+            Step::GripperGrasp(g) => Some(g.arm),
+            Step::GripperPlace(p) => Some(p.grasp.arm),
+            Step::WristTorsoHold(h) => Some(h.arm),
+            Step::Arm { arm, .. } => Some(*arm),
+            _ => None,
+        };
+        if let Some(l) = self.body.limits().iter().find(|l| l.kind == kind) {
+            return Some(format!("{} cannot: {}", self.body.as_str(), l.why));
+        }
+        if let Some(arm) = arm {
+            let side = arm.as_str();
+            let e = self.end_effectors[arm.index()];
+            if let Some(l) = e.limits().iter().find(|l| l.kind == kind) {
+                return Some(format!(
+                    "the {side} arm's end-effector (robot.{side}_end_effector = \"{}\") cannot: {}",
+                    e.as_str(),
+                    l.why
+                ));
+            }
+        }
+        let missing = self.body.missing_joints();
+        match step {
+            Step::Torso { roll, pitch, .. } => {
+                let asks = [("waist_roll", *roll), ("waist_pitch", *pitch)];
+                asks.iter()
+                    .find(|(j, q)| *q != 0.0 && missing.contains(j))
+                    .map(|(j, _)| format!("{} has no {j} joint", self.body.as_str()))
+            }
+            Step::Arm { joints, .. } => ARM_JOINT_KEYS
+                .iter()
+                .zip(joints)
+                .find(|(k, q)| q.is_some() && missing.contains(k))
+                .map(|(k, _)| format!("{} has no {k} joint", self.body.as_str())),
+            _ => None,
+        }
+    }
+}
+
+/// A step kind a robot variant cannot run, and why (as measured on that variant).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limit {
+    /// The step's `kind`.
+    pub kind: &'static str,
+    pub why: &'static str,
 }
 
 impl Default for RobotOptions {
     fn default() -> Self {
         RobotOptions {
             body: RobotBody::default(),
-            end_effector: EndEffector::default(),
+            end_effectors: [EndEffector::default(); 2],
             base_pos: Self::DEFAULT_BASE_POS,
             base_yaw_deg: 0.0,
             upper_controller: UpperController::default(),
@@ -241,6 +295,10 @@ pub enum RobotBody {
     #[default]
     #[serde(rename = "g1_29dof")]
     G1_29dof,
+    /// Unitree's own 23-DoF G1 (no waist roll/pitch, no wrist pitch/yaw; its six placeholder
+    /// joints on dummy bodies are left out of control). TOML: `"g1_23dof"`.
+    #[serde(rename = "g1_23dof")]
+    G1_23dof,
 }
 
 impl RobotBody {
@@ -248,6 +306,28 @@ impl RobotBody {
     pub fn as_str(self) -> &'static str {
         match self {
             RobotBody::G1_29dof => "g1_29dof",
+            RobotBody::G1_23dof => "g1_23dof",
+        }
+    }
+
+    /// What this body cannot do.
+    pub fn limits(self) -> &'static [Limit] {
+        match self {
+            RobotBody::G1_29dof => &[],
+            RobotBody::G1_23dof => &[Limit {
+                kind: "wrist_torso_hold",
+                why: "without wrist pitch and yaw its arm cannot lay the wrist over the object \
+                      (the IK ends 52° from the hold's keypoint)",
+            }],
+        }
+    }
+
+    /// The 29-DoF G1's joints this body lacks, by key (`waist_roll`; arm joints as in
+    /// [`ARM_JOINT_KEYS`], for both arms).
+    pub fn missing_joints(self) -> &'static [&'static str] {
+        match self {
+            RobotBody::G1_29dof => &[],
+            RobotBody::G1_23dof => &["waist_roll", "waist_pitch", "wrist_pitch", "wrist_yaw"],
         }
     }
 }
@@ -259,6 +339,12 @@ pub enum EndEffector {
     #[default]
     #[serde(rename = "robotiq_2f85")]
     Robotiq2f85,
+    /// Wonik Allegro hand (16 joints; postures open / power / pinch). TOML: `"allegro"`.
+    #[serde(rename = "allegro")]
+    Allegro,
+    /// No end-effector: the bare wrist. TOML: `"none"`.
+    #[serde(rename = "none")]
+    None,
 }
 
 impl EndEffector {
@@ -266,6 +352,37 @@ impl EndEffector {
     pub fn as_str(self) -> &'static str {
         match self {
             EndEffector::Robotiq2f85 => "robotiq_2f85",
+            EndEffector::Allegro => "allegro",
+            EndEffector::None => "none",
+        }
+    }
+
+    /// What an arm with this end-effector cannot do.
+    pub fn limits(self) -> &'static [Limit] {
+        const NO_HAND: &str =
+            "there is no hand to grasp with (use \"robotiq_2f85\" or \"allegro\")";
+        const HOLD: &str = "the wrist–torso hold is tuned with the 2F-85 on the wrist: with this \
+                            end-effector the box slips out as the robot stands up";
+        match self {
+            EndEffector::Robotiq2f85 => &[],
+            EndEffector::Allegro => &[Limit {
+                kind: "wrist_torso_hold",
+                why: HOLD,
+            }],
+            EndEffector::None => &[
+                Limit {
+                    kind: "gripper_grasp",
+                    why: NO_HAND,
+                },
+                Limit {
+                    kind: "gripper_place",
+                    why: NO_HAND,
+                },
+                Limit {
+                    kind: "wrist_torso_hold",
+                    why: HOLD,
+                },
+            ],
         }
     }
 }

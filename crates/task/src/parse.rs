@@ -23,6 +23,8 @@ pub(crate) const TASK_KEYS: &[&str] = &["name", "description"];
 pub(crate) const ROBOT_KEYS: &[&str] = &[
     "body",
     "end_effector",
+    "left_end_effector",
+    "right_end_effector",
     "base_pos",
     "base_yaw_deg",
     "upper_controller",
@@ -32,9 +34,15 @@ pub(crate) const OBJECT_KEYS: &[&str] = &[
     "name", "shape", "size", "mass", "friction", "pos", "yaw_deg", "rgba",
 ];
 
-pub(crate) const ROBOT_BODIES: &[(&str, RobotBody)] = &[("g1_29dof", RobotBody::G1_29dof)];
-pub(crate) const END_EFFECTORS: &[(&str, EndEffector)] =
-    &[("robotiq_2f85", EndEffector::Robotiq2f85)];
+pub(crate) const ROBOT_BODIES: &[(&str, RobotBody)] = &[
+    ("g1_29dof", RobotBody::G1_29dof),
+    ("g1_23dof", RobotBody::G1_23dof),
+];
+pub(crate) const END_EFFECTORS: &[(&str, EndEffector)] = &[
+    ("robotiq_2f85", EndEffector::Robotiq2f85),
+    ("allegro", EndEffector::Allegro),
+    ("none", EndEffector::None),
+];
 
 const NAME_ALLOWED: &str = "a non-empty string of letters, digits, '_' and '-'";
 const POS_ALLOWED: &str = "an array of 3 finite numbers [x, y, z] (m)";
@@ -207,10 +215,27 @@ fn document(ctx: &Ctx<'_>, root: &Table<'_, '_>) -> R<TaskFile> {
                 ));
             }
             let object_names: Vec<String> = objects.iter().map(|o| o.name.clone()).collect();
-            tables
-                .iter()
-                .map(|t| step(ctx, t, &object_names))
-                .collect::<R<Vec<_>>>()?
+            let mut steps = Vec::with_capacity(tables.len());
+            for t in &tables {
+                let s = step(ctx, t, &object_names)?;
+                if let Some(why) = robot.cannot_run(&s) {
+                    let span = t.get("kind").map_or(t.span.clone(), |v| v.span());
+                    return Err(ctx.diag(
+                        span,
+                        t.child("kind"),
+                        format!(
+                            "this robot cannot run a `{}` step like this: {why}",
+                            s.kind_name()
+                        ),
+                        Some(format!(
+                            "steps that robot.body = \"{}\" with these end-effectors can run",
+                            robot.body.as_str()
+                        )),
+                    ));
+                }
+                steps.push(s);
+            }
+            steps
         }
         None => {
             return Err(ctx.diag(
@@ -260,13 +285,22 @@ fn robot(ctx: &Ctx<'_>, field: &str, v: &SValue<'_>) -> R<RobotOptions> {
     let t = Table::from_value(ctx, field.into(), v, "a table ([robot] section)")?;
     t.deny_unknown(ctx, ROBOT_KEYS, None)?;
     let d = RobotOptions::default();
+    let effector = |key: &str| t.opt(key, |f, v| enum_value(ctx, f, v, END_EFFECTORS));
+    let both = effector("end_effector")?;
+    let mut end_effectors = d.end_effectors;
+    for (side, key) in ["left_end_effector", "right_end_effector"]
+        .into_iter()
+        .enumerate()
+    {
+        if let Some(e) = effector(key)?.or(both) {
+            end_effectors[side] = e;
+        }
+    }
     Ok(RobotOptions {
         body: t
             .opt("body", |f, v| enum_value(ctx, f, v, ROBOT_BODIES))?
             .unwrap_or(d.body),
-        end_effector: t
-            .opt("end_effector", |f, v| enum_value(ctx, f, v, END_EFFECTORS))?
-            .unwrap_or(d.end_effector),
+        end_effectors,
         base_pos: t
             .opt("base_pos", |f, v| {
                 numbers::<3>(ctx, f, v, Check::Finite, POS_ALLOWED)

@@ -39,7 +39,9 @@ fn key_type(section: &str, key: &str) -> Option<Value> {
         (_, "name" | "object" | "prop") => json!({"type": "string", "minLength": 1}),
         (_, "description") => json!({"type": "string"}),
         ("robot", "body") => json!({"type": "string", "enum": names(ROBOT_BODIES)}),
-        ("robot", "end_effector") => json!({"type": "string", "enum": names(END_EFFECTORS)}),
+        ("robot", "end_effector" | "left_end_effector" | "right_end_effector") => {
+            json!({"type": "string", "enum": names(END_EFFECTORS)})
+        }
         ("robot", "upper_controller") => one_of_strings(&["full", "no_vel_pid", "pd"]),
         (_, "base_pos" | "pos" | "target" | "admittance") => nums(3),
         ("sim", "seed") => json!({"type": "integer", "minimum": 0}),

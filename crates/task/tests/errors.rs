@@ -329,7 +329,74 @@ fn unknown_robot_body_and_end_effector() {
     let d = err(&format!("{HEAD}[robot]\nbody = \"h1\"\n"));
     check(&d, "robot.body", 8, 8, &["\"g1_29dof\""]);
     let d = err(&format!("{HEAD}[robot]\nend_effector = \"dex3\"\n"));
-    check(&d, "robot.end_effector", 8, 16, &["\"robotiq_2f85\""]);
+    check(
+        &d,
+        "robot.end_effector",
+        8,
+        16,
+        &["\"robotiq_2f85\"", "\"allegro\"", "\"none\""],
+    );
+    let d = err(&format!("{HEAD}[robot]\nright_end_effector = \"dex3\"\n"));
+    check(&d, "robot.right_end_effector", 8, 22, &["\"allegro\""]);
+}
+
+/// What a variant lacks is an error at the step that asks for it, naming the reason.
+#[test]
+fn steps_a_variant_cannot_run() {
+    let grasp = "[[steps]]\nkind = \"gripper_grasp\"\nobject = \"a\"\narm = \"right\"\n";
+    let src = format!(
+        "{HEAD}[robot]\nleft_end_effector = \"allegro\"\nright_end_effector = \"none\"\n{}{grasp}",
+        object("a", "")
+    );
+    let d = err(&src);
+    check(&d, "steps[1].kind", 17, 8, &["g1_29dof"]);
+    assert!(
+        d.message
+            .contains("right_end_effector = \"none\") cannot: there is no hand"),
+        "{d}"
+    );
+    // The same grasp with the left (Allegro) hand is fine.
+    let ok = src.replace("arm = \"right\"", "arm = \"left\"");
+    parse_task_str(&ok, Path::new("tasks/ok.toml")).expect("the Allegro hand can grasp");
+
+    let torso = "[[steps]]\nkind = \"torso\"\nroll = 0.2\nduration = 1\n";
+    let d = err(&format!("{HEAD}[robot]\nbody = \"g1_23dof\"\n{torso}"));
+    check(&d, "steps[1].kind", 10, 8, &["g1_23dof"]);
+    assert!(d.message.contains("no waist_roll joint"), "{d}");
+    let yaw_only = torso.replace("roll = 0.2", "yaw = 0.2");
+    parse_task_str(
+        &format!("{HEAD}[robot]\nbody = \"g1_23dof\"\n{yaw_only}"),
+        Path::new("tasks/ok.toml"),
+    )
+    .expect("the 23-DoF waist yaws");
+
+    let arm = "[[steps]]\nkind = \"arm\"\narm = \"left\"\nwrist_pitch = 0.3\nduration = 1\n";
+    let d = err(&format!("{HEAD}[robot]\nbody = \"g1_23dof\"\n{arm}"));
+    assert!(d.message.contains("no wrist_pitch joint"), "{d}");
+
+    // Declared limits: the wrist–torso hold only with the 2F-85 on the 29-DoF body.
+    let hold = "[[steps]]\nkind = \"wrist_torso_hold\"\nobject = \"a\"\narm = \"left\"\n";
+    for (robot, needle) in [
+        (
+            "body = \"g1_23dof\"",
+            "g1_23dof cannot: without wrist pitch",
+        ),
+        (
+            "left_end_effector = \"allegro\"",
+            "(robot.left_end_effector = \"allegro\") cannot",
+        ),
+    ] {
+        let d = err(&format!(
+            "{HEAD}[robot]\n{robot}\n{}{hold}",
+            object("a", "")
+        ));
+        assert!(d.message.contains(needle), "{d}");
+    }
+    let fine = format!(
+        "{HEAD}[robot]\nright_end_effector = \"allegro\"\n{}{hold}",
+        object("a", "")
+    );
+    parse_task_str(&fine, Path::new("tasks/ok.toml")).expect("the left arm keeps its 2F-85");
 }
 
 // ------------------------------------------------ 5. missing required field

@@ -60,7 +60,7 @@ fn minimal_file_gets_defaults() {
     let t = ok("[task]\nname = \"m\"\n[[steps]]\nkind = \"hold\"\nduration = 3\n");
     assert_eq!(t.task.description, None);
     assert_eq!(t.robot.body, RobotBody::G1_29dof);
-    assert_eq!(t.robot.end_effector, EndEffector::Robotiq2f85);
+    assert_eq!(t.robot.end_effectors, [EndEffector::Robotiq2f85; 2]);
     assert_eq!(t.robot.base_pos, [0.0, 0.0, 0.793]);
     assert_eq!(t.robot.base_yaw_deg, 0.0);
     assert_eq!(t.sim.timestep, 0.001);
@@ -217,7 +217,7 @@ fn serializes_with_toml_spellings() {
     );
     let v = serde_json::to_value(&t).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(v["robot"]["body"], "g1_29dof");
-    assert_eq!(v["robot"]["end_effector"], "robotiq_2f85");
+    assert_eq!(v["robot"]["end_effectors"][1], "robotiq_2f85");
     assert_eq!(v["objects"][0]["shape"]["shape"], "cylinder");
     assert_eq!(v["objects"][0]["shape"]["radius"], 0.03);
     assert_eq!(v["steps"][0]["kind"], "hold");
