@@ -6,7 +6,7 @@
 //! - [`UpperBodyController`]: waist + arms, cascaded position–velocity PID with dynamic
 //!   feedforward (and the paper's two baselines);
 //! - [`traj`]: minimum-jerk and spline references with consistent q, q̇, q̈;
-//! - [`Grippers`]: 2F-85 position and grip-force modes;
+//! - [`Grippers`]: any hand (2F-85, Allegro synergies, none) in position and grip-force modes;
 //! - [`Admittance`]: admittance control of a contact force along a normal (paper Eq. 2);
 //! - [`WholeBody`]: all of the above writing one torque command per tick.
 //!

@@ -1,7 +1,8 @@
 //! wbhold's simulation binding: the only crate that touches `mujoco-rs` (MuJoCo 3.17.0).
 //!
 //! - [`assets`]: locating the robot models and checking them against `models/assets.sha256`;
-//! - [`scene`]: composing G1 + two 2F-85 + task objects with MjSpec, exporting MJCF;
+//! - [`scene`]: composing a G1 body + an end-effector per arm ([`variant`]) + task objects with
+//!   MjSpec, exporting MJCF;
 //! - [`Sim`]: the running simulation, with name lookups done once at start-up.
 pub mod assets;
 mod error;

@@ -1,8 +1,9 @@
 //! Composing the wbhold scene with MuJoCo's model-editing API (MjSpec).
 //!
 //! A G1 body (menagerie's 29-DoF or Unitree's 23-DoF) + an end-effector on each arm's hand link
-//! (2F-85, Allegro or none; the body's own rubber hand is dropped for a mounted one), pinch sites, torque-motor actuators with the G1's torque limits, touch
-//! sensors on site zones, a floor, the task's objects and static props.
+//! (2F-85, Allegro or none; the body's own rubber hand is dropped for a mounted one), pinch
+//! sites, torque-motor actuators with the G1's torque limits, touch sensors on site zones, a
+//! floor, the task's objects and static props.
 use crate::g1::{G1_LEG_JOINTS, G1_UPPER_JOINTS};
 use crate::variant::{BodyDesc, Robot};
 use crate::{Assets, SimError};
