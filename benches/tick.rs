@@ -5,8 +5,15 @@ use std::path::Path;
 use wbhold::World;
 
 fn world() -> World {
+    world_of(wbhold_task::RobotOptions::default())
+}
+
+/// The standing scene with a robot variant, settled.
+fn world_of(robot: wbhold_task::RobotOptions) -> World {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tasks/stand.toml");
-    let task = wbhold_task::parse_task_file(&path).expect("tasks/stand.toml");
+    let mut task = wbhold_task::parse_task_file(&path).expect("tasks/stand.toml");
+    task.robot.body = robot.body;
+    task.robot.end_effectors = robot.end_effectors;
     let assets = wbhold_sim::Assets::locate().expect("assets (WBHOLD_ASSETS)");
     let mut w = World::new(&assets, &task).expect("world");
     // Settle for a second so the bench measures steady standing, not the first contact.
@@ -46,6 +53,32 @@ fn bench_tick(c: &mut Criterion) {
     g.bench_function("standing controller (legs)", |b| {
         b.iter(|| w.control.legs.compute(&w.sim, black_box(&mut cmd)))
     });
+    g.finish();
+}
+
+/// The standing tick of each robot variant, side by side (the Allegro adds 16 joints per hand).
+fn bench_variants(c: &mut Criterion) {
+    use wbhold_task::{EndEffector, RobotBody, RobotOptions};
+    let mut g = c.benchmark_group("variants");
+    for (body, hand) in [
+        (RobotBody::G1_29dof, EndEffector::Robotiq2f85),
+        (RobotBody::G1_23dof, EndEffector::Robotiq2f85),
+        (RobotBody::G1_29dof, EndEffector::Allegro),
+        (RobotBody::G1_23dof, EndEffector::Allegro),
+        (RobotBody::G1_29dof, EndEffector::None),
+    ] {
+        let robot = RobotOptions {
+            body,
+            end_effectors: [hand; 2],
+            ..RobotOptions::default()
+        };
+        let mut w = world_of(robot);
+        let mut cmd = vec![0.0; w.sim.nu()];
+        g.bench_function(
+            format!("stand tick {} + {}", body.as_str(), hand.as_str()),
+            |b| b.iter(|| w.tick(black_box(&mut cmd)).expect("stable")),
+        );
+    }
     g.finish();
 }
 
@@ -97,6 +130,6 @@ fn bench_task_tick(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(4));
-    targets = bench_tick, bench_task_tick
+    targets = bench_tick, bench_task_tick, bench_variants
 }
 criterion_main!(benches);
