@@ -295,6 +295,7 @@ fn setup(task: &TaskFile, pose_x: [f64; 2], pose_y: [f64; 2]) -> Result<Setup, R
         target_frame: match place.frame {
             TargetFrame::World => "world",
             TargetFrame::Pelvis => "pelvis",
+            TargetFrame::Heading => "heading",
         }
         .into(),
         tolerance_m: place.tolerance,
@@ -427,10 +428,7 @@ fn run_trial(
             return Ok(Some(("grasp", f)));
         }
         rec.grasp_ok = true;
-        let target = match setup.place.frame {
-            TargetFrame::World => setup.place.target,
-            TargetFrame::Pelvis => world.pelvis_to_world(setup.place.target),
-        };
+        let target = world.target_in_world(setup.place.frame, setup.place.target);
         let place = PlaceParams {
             grasp,
             target,

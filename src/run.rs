@@ -16,7 +16,7 @@ use wbhold_log::{
 use wbhold_policy::{Manifest, OnnxPolicy, Policy, PolicyDir, PolicyError, PolicyLegs};
 use wbhold_sim::scene::SceneOptions;
 use wbhold_sim::{Assets, GeomKind, Sim, SimError};
-use wbhold_task::{PolicyName, TaskFile, UpperController, Walk};
+use wbhold_task::{PolicyName, TargetFrame, TaskFile, UpperController, Walk};
 
 /// Pelvis height under which the robot counts as fallen (m).
 pub const FALL_HEIGHT: f64 = 0.5;
@@ -257,6 +257,18 @@ impl World {
             o[1] + s * p[0] + c * p[1],
             o[2] + p[2],
         ]
+    }
+
+    /// A step's target in world coordinates (see [`TargetFrame`]), resolved at the step's start.
+    pub fn target_in_world(&self, frame: TargetFrame, p: [f64; 3]) -> [f64; 3] {
+        match frame {
+            TargetFrame::World => p,
+            TargetFrame::Pelvis => self.pelvis_to_world(p),
+            TargetFrame::Heading => {
+                let w = self.pelvis_to_world([p[0], p[1], 0.0]);
+                [w[0], w[1], p[2]]
+            }
+        }
     }
 
     /// A world point in the pelvis's heading frame (the inverse of [`World::pelvis_to_world`]).

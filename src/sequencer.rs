@@ -5,7 +5,7 @@ use crate::primitive::{self, GraspParams, PlaceParams, Primitive, Progress};
 use crate::run::{RunError, World};
 use crate::summary::StepResult;
 use wbhold_log::{Event, EventSink, Level};
-use wbhold_task::{GripperGrasp, PolicyName, Step, TargetFrame, WaitUntil, Walk, WalkUntil};
+use wbhold_task::{GripperGrasp, PolicyName, Step, WaitUntil, Walk, WalkUntil};
 
 fn grasp_params(g: &GripperGrasp) -> GraspParams {
     let mut p = GraspParams::new(&g.object, g.arm.index(), g.strategy);
@@ -330,10 +330,7 @@ impl Sequencer {
                 }
             }
             Step::GripperPlace(pl) => {
-                let target = match pl.frame {
-                    TargetFrame::World => pl.target,
-                    TargetFrame::Pelvis => world.pelvis_to_world(pl.target),
-                };
+                let target = world.target_in_world(pl.frame, pl.target);
                 let params = PlaceParams {
                     grasp: grasp_params(&pl.grasp),
                     target,

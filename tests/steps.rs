@@ -205,3 +205,36 @@ tolerance = 0.03
     );
     assert!(p[0] > 0.5, "pelvis {p:?}");
 }
+
+/// `frame = "heading"`: x, y from the pelvis in its heading frame, z the world height. The robot
+/// stands turned 8° clockwise, so the heading-frame target is 5 cm from the same numbers read
+/// as world coordinates; as pelvis-frame coordinates z = 0.74 would be 1.5 m up.
+#[test]
+fn a_place_in_the_heading_frame_lands_ahead_of_the_robot_at_the_given_height() {
+    let src = std::fs::read_to_string(common::task_path("place.toml"))
+        .unwrap()
+        .replace("base_yaw_deg = 0.0", "base_yaw_deg = -8.0")
+        .replace(
+            "target = [0.36, 0.10, 0.74]",
+            "frame = \"heading\"\ntarget = [0.36, 0.10, 0.74]",
+        );
+    assert!(src.contains("frame = \"heading\""));
+    let task = wbhold_task::parse_task_str(&src, std::path::Path::new("heading.toml")).unwrap();
+    let (state, _, world, events) = common::run_steps(&task, 20.0);
+    assert_eq!(state, SeqState::Finished, "{events:#?}");
+    let b = world.sim.xpos(world.object_body("bottle").unwrap());
+    let want = world.target_in_world(wbhold_task::TargetFrame::Heading, [0.36, 0.10, 0.74]);
+    let off = (b[0] - want[0]).hypot(b[1] - want[1]);
+    let from_world = (want[0] - 0.36).hypot(want[1] - 0.10);
+    eprintln!(
+        "bottle {b:?}, heading target {want:?}: {off:.3} m off; the world reading is {from_world:.3} m away"
+    );
+    assert!(
+        off < 0.03 && (b[2] - 0.74).abs() < 0.01,
+        "bottle at {b:?}, target {want:?}"
+    );
+    assert!(
+        from_world > 0.02,
+        "the frame made no difference ({from_world:.3} m)"
+    );
+}

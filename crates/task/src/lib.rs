@@ -642,6 +642,9 @@ pub enum TargetFrame {
     World,
     /// The pelvis frame when the step starts (local keypoints: x forward, y left, z up).
     Pelvis,
+    /// x forward and y left of the pelvis in its heading frame when the step starts, z the world
+    /// height: a place on a table of known height wherever the robot stopped.
+    Heading,
 }
 
 /// A `gripper_grasp` step.

@@ -930,6 +930,7 @@ fn step_gripper_place(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R
     let frames = [
         ("world", TargetFrame::World),
         ("pelvis", TargetFrame::Pelvis),
+        ("heading", TargetFrame::Heading),
     ];
     let frame = t
         .opt("frame", |f, v| enum_value(ctx, f, v, &frames))?

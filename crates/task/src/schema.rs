@@ -79,7 +79,7 @@ fn key_type(section: &str, key: &str) -> Option<Value> {
         (_, "arm") => one_of_strings(&["left", "right"]),
         (_, "strategy") => one_of_strings(&["force", "position"]),
         (_, "at") => one_of_strings(&["front", "side"]),
-        (_, "frame") => one_of_strings(&["world", "pelvis"]),
+        (_, "frame") => one_of_strings(&["world", "pelvis", "heading"]),
         (_, "pre_pre_grasp") => json!({"type": "boolean"}),
         (_, "until") => one_of_strings(&["settled"]),
         _ => return None,
