@@ -21,7 +21,7 @@ use wbhold_kin::{
     Pose, PostureTask,
 };
 use wbhold_sim::Sim;
-use wbhold_sim::variant::Robot;
+use wbhold_sim::variant::{Robot, touch_sensor};
 
 /// The seven joints of each arm (left, right), as in [`wbhold_sim::g1::G1_UPPER_JOINTS`].
 pub fn arm_joints(side: usize) -> [&'static str; 7] {
@@ -106,7 +106,7 @@ impl ArmFrame {
             ArmFrame::Wrist => wrist.chain(hand.mount_zone).collect(),
             ArmFrame::Forearm => std::iter::once("forearm").chain(wrist.take(1)).collect(),
         };
-        zones.iter().map(|z| format!("touch_{s}_{z}")).collect()
+        zones.iter().map(|z| touch_sensor(s, z)).collect()
     }
 }
 

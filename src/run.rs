@@ -248,9 +248,7 @@ impl World {
     /// origin, yaw only) in world coordinates.
     pub fn pelvis_to_world(&self, p: [f64; 3]) -> [f64; 3] {
         let o = self.sim.xpos(self.pelvis);
-        let q = self.sim.xquat(self.pelvis);
-        let yaw =
-            (2.0 * (q[0] * q[3] + q[1] * q[2])).atan2(1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]));
+        let yaw = crate::primitive::body_yaw(self.sim.xquat(self.pelvis));
         let (s, c) = yaw.sin_cos();
         [
             o[0] + c * p[0] - s * p[1],

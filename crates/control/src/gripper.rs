@@ -7,7 +7,7 @@
 //! Allegro's 16 position actuators go from the open posture to the power or pinch posture.
 use crate::ControlError;
 use wbhold_sim::Sim;
-use wbhold_sim::variant::HandDesc;
+use wbhold_sim::variant::{HandDesc, touch_sensor};
 
 /// Left = 0, right = 1.
 pub const SIDES: [&str; 2] = ["left", "right"];
@@ -66,7 +66,7 @@ impl Hand {
         for (g, zones) in desc.grasp_sides.iter().enumerate() {
             n_side[g] = zones.len().min(MAX_SIDE_ZONES);
             for (adr, zone) in sides[g].iter_mut().zip(zones.iter()) {
-                *adr = sim.sensor(&format!("touch_{side}_{zone}"))?.adr;
+                *adr = sim.sensor(&touch_sensor(side, zone))?.adr;
             }
         }
         Ok(Hand {

@@ -5,7 +5,7 @@
 //! sites, torque-motor actuators with the G1's torque limits, touch sensors on site zones, a
 //! floor, the task's objects and static props.
 use crate::g1::{G1_LEG_JOINTS, G1_UPPER_JOINTS};
-use crate::variant::{BodyDesc, Robot};
+use crate::variant::{BodyDesc, Robot, touch_sensor};
 use crate::{Assets, SimError};
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_editing::{MjsBody, MjsSite};
@@ -48,18 +48,18 @@ pub fn touch_zones(robot: &Robot) -> Vec<TouchZone> {
     ];
     for (s, side) in SIDES.iter().enumerate() {
         zones.push(zone(
-            format!("touch_{side}_upper_arm"),
+            touch_sensor(side, "upper_arm"),
             format!("{side}_shoulder_yaw_link"),
             None,
         ));
         zones.push(zone(
-            format!("touch_{side}_forearm"),
+            touch_sensor(side, "forearm"),
             format!("{side}_elbow_link"),
             None,
         ));
         for z in robot.body.wrist_zones {
             zones.push(zone(
-                format!("touch_{side}_{}", z.zone),
+                touch_sensor(side, z.zone),
                 format!("{side}_{}", z.body),
                 None,
             ));
@@ -67,7 +67,7 @@ pub fn touch_zones(robot: &Robot) -> Vec<TouchZone> {
         let hand = robot.hands[s];
         for z in hand.zones {
             zones.push(zone(
-                format!("touch_{side}_{}", z.zone),
+                touch_sensor(side, z.zone),
                 hand.name(side, z.body),
                 None,
             ));

@@ -4,8 +4,13 @@
 //! on the variant itself.
 use wbhold_task::{EndEffector, RobotBody, RobotOptions};
 
-/// A touch zone on a robot body: the sensor is `touch_<side>_<zone>` on the body
-/// `<side>_<body>` (its site `touch_<side>_<zone>_site`).
+/// The touch sensor of an arm's zone: `touch_<side>_<zone>` (its site `<sensor>_site`).
+pub fn touch_sensor(side: &str, zone: &str) -> String {
+    format!("touch_{side}_{zone}")
+}
+
+/// A touch zone on a robot body: the sensor is [`touch_sensor`]`(side, zone)` on the body
+/// `<side>_<body>`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Zone {
     pub zone: &'static str,
