@@ -56,7 +56,11 @@ fn check(world: &World, task: &TaskFile, holds: &Holds, c: &Criterion) -> (bool,
         return (false, format!("no object `{object}` in the scene"));
     };
     let pos = world.sim.xpos(body);
-    let half_h = spec.shape.half_height();
+    // The lowest point below the centre, as the object lies now.
+    let half_h = {
+        let r = wbhold_kin::mat_from_quat(world.sim.xquat(body));
+        spec.shape.half_height_turned([r[6], r[7], r[8]])
+    };
     let at = format!("at ({:.3}, {:.3}, {:.3})", pos[0], pos[1], pos[2]);
     let prop = |name: &str| task.props.iter().find(|p| p.name == name);
     match c {

@@ -790,6 +790,9 @@ pub struct HoldParams {
     /// Least outward shoulder roll (rad) in the IK while the arm approaches the object (keeps
     /// the elbow, and so the upper arm, out).
     pub elbow_out: f64,
+    /// Straight to the pre-hold pose (the arm is posed outside the object already), not over
+    /// the object first.
+    pub direct: bool,
 }
 
 impl HoldParams {
@@ -805,6 +808,7 @@ impl HoldParams {
             press_above: 0.0,
             at: HoldAt::Front,
             elbow_out: 0.0,
+            direct: false,
         }
     }
 }
@@ -951,6 +955,7 @@ pub fn wrist_torso_hold(world: &mut World, p: &HoldParams) -> Result<Vec<Stage>,
         }),
     )];
     stages.extend(match p.at {
+        _ if p.direct => vec![free()],
         HoldAt::Front => vec![
             // The forearm comes across the body: the other arm's gripper makes room, unless
             // it holds something.
@@ -1134,6 +1139,89 @@ pub fn wrist_torso_hold(world: &mut World, p: &HoldParams) -> Result<Vec<Stage>,
     Ok(stages)
 }
 
+/// `handover` beside the robot: the object is held still at `pos` (x, y in the pelvis's
+/// heading frame, z the world height), turned `yaw_deg` from the heading, by a helper who
+/// stays beside the robot, until a body hold takes it ([`World::let_go`]).
+pub fn handover_at(
+    world: &mut World,
+    object: &str,
+    pos: [f64; 3],
+    yaw_deg: f64,
+) -> Result<(), String> {
+    let p = world.target_in_world(wbhold_task::TargetFrame::Heading, pos);
+    let h = 0.5 * (body_yaw(world.sim.xquat(world.pelvis)) + yaw_deg.to_radians());
+    world.present(object, p, [h.cos(), 0.0, 0.0, h.sin()], false)
+}
+
+/// Stages of `handover` into a gripper: the gripper opens, the object is held still at the
+/// pinch point (plus `offset` in the pinch frame, its z axis along the pinch frame's z, turned
+/// `yaw_deg` about it), the gripper closes on it under force control, the helper lets go, and
+/// the grasp must hold on its own for half a second.
+pub fn handover_into(
+    world: &mut World,
+    object: &str,
+    side: usize,
+    offset: [f64; 3],
+    yaw_deg: f64,
+) -> Result<Vec<Stage>, String> {
+    let obj = object_info(world, object)?;
+    let side = side.min(1);
+    if world.control.grippers.hand(side).actuators.is_empty() {
+        return Err(format!(
+            "no hand: the {} arm has no end-effector to take `{object}` with",
+            wbhold_control::SIDES[side]
+        ));
+    }
+    let friction = world.object_specs[obj.index].friction[0];
+    let name = object.to_string();
+    let present = move |w: &mut World| {
+        let site = w.zone_site(side, ArmFrame::Pinch);
+        let c = w.sim.site_xpos(site);
+        let r = w.sim.site_xmat(site);
+        let rot = mat_mul(&r, &rot_z(yaw_deg.to_radians()));
+        let mut p = c;
+        for (i, pi) in p.iter_mut().enumerate() {
+            *pi += (0..3).map(|j| r[3 * i + j] * offset[j]).sum::<f64>();
+        }
+        w.present(&name, p, wbhold_kin::quat_from_mat(&rot), false)
+    };
+    let name = object.to_string();
+    let body = obj.body;
+    Ok(vec![
+        Stage::Grip {
+            side,
+            mode: GripMode::Position(0.0),
+            rate: Some(2.0),
+            wait: GripWait::Time(0.6),
+        },
+        Stage::Action("present", Box::new(present)),
+        Stage::Grip {
+            side,
+            mode: GripMode::Force {
+                newtons: default_grip_force(obj.mass, friction),
+            },
+            rate: Some(2.0),
+            wait: GripWait::Contact {
+                newtons: 1.0,
+                timeout: 1.5,
+                settle: 0.5,
+            },
+        },
+        Stage::Action(
+            "let go",
+            Box::new(move |w: &mut World| {
+                w.let_go(&name);
+                Ok(())
+            }),
+        ),
+        Stage::Wait(0.5),
+        Stage::Check(
+            "grasp check",
+            Box::new(move |w: &World| held_check(w, side, body)),
+        ),
+    ])
+}
+
 /// A body hold holds: the pressing zone touches and the object is still next to it.
 pub fn body_hold_check(w: &World, side: usize, body: usize, frame: ArmFrame) -> Result<(), String> {
     // A pressing arm's low-passed force: contacts chatter tick to tick.
@@ -1157,6 +1245,9 @@ pub fn body_hold_check(w: &World, side: usize, body: usize, frame: ArmFrame) -> 
     Ok(())
 }
 
+/// How far a body hold's wrist backs away from the torso when it releases (m).
+pub const RELEASE_OPEN: f64 = 0.04;
+
 /// Stages of `release`: a gripper opens (then the arm goes home); a body hold's arm goes home,
 /// which ends its press. Fails if the object is not held.
 pub fn release(
@@ -1176,6 +1267,45 @@ pub fn release(
             mode: GripMode::Position(0.0),
             rate: Some(2.0),
             wait: GripWait::Time(0.8),
+        });
+        // The same arm also holds something against the body: it stays where it is.
+        let pressing = holds
+            .list()
+            .iter()
+            .any(|o| o.side == side && o.kind != crate::holds::HoldKind::Gripper);
+        if pressing {
+            return Ok(stages);
+        }
+    } else {
+        // A body hold opens first: the wrist backs away from the torso (horizontally), so the
+        // object drops free instead of being swept along by the arm on its way home (with the
+        // torso turned, home lies across the object).
+        stages.push(Stage::Move {
+            name: "open the hold",
+            side,
+            keypoint: Box::new(move |w: &World| {
+                let site = w.zone_site(side, ArmFrame::Wrist);
+                let s = w.sim.site_xpos(site);
+                let c = w.sim.site_xpos(w.torso_zones[side].1);
+                let d = [s[0] - c[0], s[1] - c[1]];
+                let len = d[0].hypot(d[1]).max(1e-9);
+                Ok(Keypoint {
+                    frame: ArmFrame::Wrist,
+                    pose: Pose {
+                        pos: [
+                            s[0] + RELEASE_OPEN * d[0] / len,
+                            s[1] + RELEASE_OPEN * d[1] / len,
+                            s[2],
+                        ],
+                        rot: w.sim.site_xmat(site),
+                    },
+                    orientation_cost: 0.3,
+                    duration: 0.6,
+                })
+            }),
+            tolerance: 0.03,
+            settle: 0.3,
+            stop_when: None,
         });
     }
     stages.push(Stage::Home {

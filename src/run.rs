@@ -81,6 +81,35 @@ impl StopReason {
 }
 
 /// The robot and its controllers, set up for a task.
+/// Stiffness of a helper's hand holding a `handover` object (N/m; critically damped for the
+/// object's mass): soft enough for the robot to push the object into place.
+pub const HELPER_STIFFNESS: f64 = 40.0;
+/// Its rotational stiffness (N·m/rad) and damping (N·m·s/rad).
+pub const HELPER_ROT_STIFFNESS: f64 = 0.1;
+pub const HELPER_ROT_DAMPING: f64 = 0.01;
+
+fn quat_mul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
+    [
+        a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+        a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+        a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+        a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
+    ]
+}
+
+/// An object a helper's hand holds (`handover`): where, and in which frame.
+#[derive(Debug, Clone, Copy)]
+struct Presented {
+    /// Index in `World::objects`.
+    index: usize,
+    pos: [f64; 3],
+    /// Orientation `[w, x, y, z]`: in the world, or about z from the heading.
+    quat: [f64; 4],
+    /// `pos` and `quat` in the pelvis's heading frame (x, y; z the world height): the helper
+    /// stays beside the robot as it sways.
+    beside: bool,
+}
+
 pub struct World {
     pub sim: Sim,
     pub control: WholeBody,
@@ -109,6 +138,10 @@ pub struct World {
     height: Option<f64>,
     /// The velocity command sent last (vx, vy, yaw rate).
     velocity: [f64; 3],
+    /// Free-joint addresses (qpos, dof) of the task objects, in the order of `objects`.
+    object_joints: Vec<(usize, usize)>,
+    /// Objects a helper holds (`handover`), until the robot holds them.
+    presented: Vec<Presented>,
 }
 
 impl World {
@@ -169,6 +202,15 @@ impl World {
             .iter()
             .map(|o| Ok((o.name.clone(), sim.body_id(&o.name)?)))
             .collect::<Result<Vec<_>, SimError>>()?;
+        let object_joints = task
+            .objects
+            .iter()
+            .map(|o| {
+                let j = sim.joint(&format!("{}_free", o.name))?;
+                Ok((j.qpos, j.dof))
+            })
+            .collect::<Result<Vec<_>, SimError>>()?;
+        let presented = Vec::with_capacity(task.objects.len());
         let arms = [
             ArmDriver::new(&sim, &control.upper, 0)?,
             ArmDriver::new(&sim, &control.upper, 1)?,
@@ -209,6 +251,8 @@ impl World {
             );
         }
         Ok(World {
+            object_joints,
+            presented,
             height: None,
             velocity: [0.0; 3],
             torso_zones,
@@ -346,9 +390,108 @@ impl World {
         Ok(())
     }
 
+    /// A helper's hand takes the object to a pose (position, quaternion `[w, x, y, z]`) and
+    /// holds it there as a person would, until [`World::let_go`]: the object is put there at
+    /// rest now, then a spring–damper wrench on it (its weight carried) keeps it there every
+    /// tick. The spring is soft ([`HELPER_STIFFNESS`]), so the robot can push the object a few
+    /// centimetres, e.g. against its torso. `beside`: the pose is in the pelvis's heading frame
+    /// (x, y; z the world height, the orientation about z from the heading) and the helper
+    /// follows the robot as it sways; otherwise it is in the world.
+    pub fn present(
+        &mut self,
+        object: &str,
+        pos: [f64; 3],
+        quat: [f64; 4],
+        beside: bool,
+    ) -> Result<(), String> {
+        let index = self
+            .objects
+            .iter()
+            .position(|(n, _)| n == object)
+            .ok_or_else(|| format!("unknown object `{object}`"))?;
+        self.presented.retain(|h| h.index != index);
+        let h = Presented {
+            index,
+            pos,
+            quat,
+            beside,
+        };
+        self.presented.push(h);
+        let (p, q) = self.helper_target(&h);
+        let (qa, da) = self.object_joints[index];
+        self.sim.qpos_mut()[qa..qa + 3].copy_from_slice(&p);
+        self.sim.qpos_mut()[qa + 3..qa + 7].copy_from_slice(&q);
+        self.sim.qvel_mut()[da..da + 6].fill(0.0);
+        self.sim.forward();
+        Ok(())
+    }
+
+    /// The helper lets go of the object (if it held it): physics alone takes it from here.
+    pub fn let_go(&mut self, object: &str) {
+        if let Some(index) = self.objects.iter().position(|(n, _)| n == object) {
+            if self.presented.iter().any(|h| h.index == index) {
+                self.sim
+                    .set_external_wrench(self.objects[index].1, [0.0; 3], [0.0; 3]);
+            }
+            self.presented.retain(|h| h.index != index);
+        }
+    }
+
+    /// Whether a helper holds the object.
+    pub fn is_presented(&self, object: &str) -> bool {
+        self.presented
+            .iter()
+            .any(|h| self.objects[h.index].0 == object)
+    }
+
+    /// Where a helper holds its object now (world position and orientation).
+    fn helper_target(&self, h: &Presented) -> ([f64; 3], [f64; 4]) {
+        if !h.beside {
+            return (h.pos, h.quat);
+        }
+        let p = self.target_in_world(TargetFrame::Heading, h.pos);
+        let half = 0.5 * crate::primitive::body_yaw(self.sim.xquat(self.pelvis));
+        (p, quat_mul([half.cos(), 0.0, 0.0, half.sin()], h.quat))
+    }
+
+    /// The helper's wrench on each presented object: a spring–damper to its pose plus its weight.
+    fn helper_wrenches(&mut self) {
+        for k in 0..self.presented.len() {
+            let h = self.presented[k];
+            let (target, tq) = self.helper_target(&h);
+            let body = self.objects[h.index].1;
+            let (_, da) = self.object_joints[h.index];
+            let m = self.object_specs[h.index].mass;
+            let x = self.sim.xpos(body);
+            let q = self.sim.xquat(body);
+            let v = &self.sim.qvel()[da..da + 6];
+            let k = HELPER_STIFFNESS;
+            let c = 2.0 * (k * m).sqrt();
+            let mut f = [0.0; 3];
+            for a in 0..3 {
+                f[a] = k * (target[a] - x[a]) - c * v[a];
+            }
+            f[2] += m * 9.81;
+            // Orientation: the rotation vector of target · q⁻¹ (world frame), and the angular
+            // velocity (the free joint's is in the body frame).
+            let e = quat_mul(tq, [q[0], -q[1], -q[2], -q[3]]);
+            let s = if e[0] < 0.0 { -2.0 } else { 2.0 };
+            let r = wbhold_kin::mat_from_quat(q);
+            let mut t = [0.0; 3];
+            for a in 0..3 {
+                let w = r[3 * a] * v[3] + r[3 * a + 1] * v[4] + r[3 * a + 2] * v[5];
+                t[a] = HELPER_ROT_STIFFNESS * s * e[a + 1] - HELPER_ROT_DAMPING * w;
+            }
+            self.sim.set_external_wrench(body, f, t);
+        }
+    }
+
     /// One 1 kHz tick: controllers on the current state, then physics. `cmd` has length nu.
     pub fn tick(&mut self, cmd: &mut [f64]) -> Result<(), RunError> {
         self.sim.step1();
+        if !self.presented.is_empty() {
+            self.helper_wrenches();
+        }
         for arm in &mut self.arms {
             arm.apply(&self.sim, &mut self.control.upper);
         }

@@ -152,7 +152,11 @@ impl Sequencer {
     }
 
     /// After a step succeeded: the holds it began or ended.
-    fn register_holds(&mut self, world: &World, log: &mut dyn EventSink) -> Result<(), RunError> {
+    fn register_holds(
+        &mut self,
+        world: &mut World,
+        log: &mut dyn EventSink,
+    ) -> Result<(), RunError> {
         let Some(a) = self.active.as_ref() else {
             return Ok(());
         };
@@ -161,7 +165,13 @@ impl Sequencer {
             Step::WristTorsoHold(h) => (&h.object, h.arm.index(), Some(HoldKind::WristTorso)),
             Step::GripperPlace(p) => (&p.grasp.object, p.grasp.arm.index(), None),
             Step::Release { object } => (object, 0, None),
-            Step::Hold { .. }
+            Step::Handover {
+                object,
+                arm: Some(arm),
+                ..
+            } => (object, arm.index(), Some(HoldKind::Gripper)),
+            Step::Handover { arm: None, .. }
+            | Step::Hold { .. }
             | Step::Stand { .. }
             | Step::Walk(_)
             | Step::Torso { .. }
@@ -184,6 +194,8 @@ impl Sequencer {
         let Some(body) = world.object_body(object) else {
             return Ok(());
         };
+        // The robot holds it now: a helper holding it still (`handover`) lets go.
+        world.let_go(object);
         self.holds.add(object, body, side, kind, time);
         if let Some(h) = self.holds.get(object) {
             log.event(Event {
@@ -310,13 +322,32 @@ impl Sequencer {
                 Err(why) => return self.not_started(index, time, p, why),
             },
             Step::Wait { .. } => None,
+            Step::Handover {
+                object,
+                arm,
+                pos,
+                yaw_deg,
+            } => match arm {
+                Some(arm) => {
+                    match primitive::handover_into(world, object, arm.index(), *pos, *yaw_deg) {
+                        Ok(stages) => Some(Primitive::new("handover", stages)),
+                        Err(why) => return self.not_started(index, time, p, why),
+                    }
+                }
+                None => match primitive::handover_at(world, object, *pos, *yaw_deg) {
+                    Ok(()) => None,
+                    Err(why) => return self.not_started(index, time, p, why),
+                },
+            },
             Step::Walk(w) => {
                 world.walk(w)?;
                 if let WalkUntil::Reach(r) = &w.until {
                     // It steers itself from the first update.
                     world.set_walk_command(w.policy, 0.0, 0.0, 0.0)?;
-                    if world.object_body(&r.object).is_none() {
-                        let why = format!("unknown object `{}`", r.object);
+                    if let Some(o) = r.object()
+                        && world.object_body(o).is_none()
+                    {
+                        let why = format!("unknown object `{o}`");
                         return self.not_started(index, time, p, why);
                     }
                 }
@@ -352,6 +383,7 @@ impl Sequencer {
                 params.incline = h.incline;
                 params.press_above = h.press_above;
                 params.at = h.at;
+                params.direct = h.approach == wbhold_task::Approach::Direct;
                 if let Some(e) = h.elbow_out {
                     params.elbow_out = e;
                 } else if h.at == wbhold_task::HoldAt::Side {
@@ -444,10 +476,15 @@ impl Sequencer {
                 } else {
                     a.still_since = None;
                     if elapsed >= timeout {
+                        let what = match &r.goal {
+                            wbhold_task::ReachGoal::Object(o) => format!("`{o}` is"),
+                            wbhold_task::ReachGoal::Point(q) => {
+                                format!("the pelvis is, from [{:.2}, {:.2}],", q[0], q[1])
+                            }
+                        };
                         return Some(Err(format!(
-                            "timeout: `{}` is {:.0} mm from where the walk should bring it \
+                            "timeout: {what} {:.0} mm from where the walk should bring it \
                              after {elapsed:.1} s",
-                            r.object,
                             dist * 1e3
                         )));
                     }
@@ -545,9 +582,13 @@ impl Sequencer {
                     })
                 }
             },
+            Step::Handover { arm: None, .. } => {
+                (elapsed + half_tick >= wbhold_task::HANDOVER_S).then_some(Ok(()))
+            }
             Step::GripperGrasp(_)
             | Step::GripperPlace(_)
             | Step::WristTorsoHold(_)
+            | Step::Handover { .. }
             | Step::Release { .. } => {
                 let prim = a.primitive.as_mut()?;
                 match prim.update(world) {
@@ -629,8 +670,11 @@ fn heading_rate(heading: f64, yaw: f64) -> f64 {
 /// How far the robot still has to go (m, in its heading frame) for a walk to an object, and its
 /// heading (rad).
 fn reach_error(world: &World, r: &wbhold_task::WalkTarget) -> Option<([f64; 2], f64)> {
-    let body = world.object_body(&r.object)?;
-    let rel = world.world_to_pelvis(world.sim.xpos(body));
+    let goal = match &r.goal {
+        wbhold_task::ReachGoal::Object(o) => world.sim.xpos(world.object_body(o)?),
+        wbhold_task::ReachGoal::Point(q) => [q[0], q[1], world.sim.xpos(world.pelvis)[2]],
+    };
+    let rel = world.world_to_pelvis(goal);
     let yaw = primitive::body_yaw(world.sim.xquat(world.pelvis));
     Some(([rel[0] - r.at[0], rel[1] - r.at[1]], yaw))
 }

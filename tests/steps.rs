@@ -206,6 +206,32 @@ tolerance = 0.03
     assert!(p[0] > 0.5, "pelvis {p:?}");
 }
 
+#[test]
+fn a_walk_to_a_point_brings_the_pelvis_there() {
+    let src = r#"
+[task]
+name = "walk_to_point"
+[[steps]]
+kind = "hold"
+height = 0.74
+duration = 1.0
+[[steps]]
+kind = "walk"
+to = [0.8, 0.12]
+tolerance = 0.04
+"#;
+    let task = wbhold_task::parse_task_str(src, std::path::Path::new("walk_to.toml")).unwrap();
+    let (state, seq, world, _) = common::run_steps(&task, 40.0);
+    assert_eq!(state, SeqState::Finished, "{:?}", seq.results);
+    // ≈ 0.85 m forward from where HOMIE settled and 12 cm to the left, heading kept.
+    let p = world.sim.xpos(world.pelvis);
+    assert!(
+        (p[0] - 0.8).hypot(p[1] - 0.12) < 0.06,
+        "pelvis {p:?}, the point [0.8, 0.12]"
+    );
+    assert!(body_yaw(world.sim.xquat(world.pelvis)).abs() < 0.1);
+}
+
 /// `frame = "heading"`: x, y from the pelvis in its heading frame, z the world height. The robot
 /// stands turned 8° clockwise, so the heading-frame target is 5 cm from the same numbers read
 /// as world coordinates; as pelvis-frame coordinates z = 0.74 would be 1.5 m up.

@@ -148,6 +148,10 @@ impl TaskFile {
     /// runs (`wbhold run --seeds`): uniform draws, x and y ±[`RANDOM_POS`], yaw
     /// ±[`RANDOM_YAW_DEG`], mass and sliding friction ×(1 ± [`RANDOM_SCALE`]), five draws per
     /// object in order from the splitmix64 stream of `seed`; the `[sim] seed` becomes `seed`.
+    /// A `handover` step's pose is perturbed the same way (three draws per handover step, after
+    /// the objects' draws): x and y ±[`RANDOM_POS`] and the yaw ±[`RANDOM_YAW_DEG`] where it is
+    /// held beside the robot; into a gripper, where the jaws leave no room across, the offset
+    /// along the jaws' height (pinch z) ±[`RANDOM_POS`] and the yaw about it.
     /// Deterministic: the same seed gives the same task.
     pub fn randomized(&self, seed: u64) -> TaskFile {
         let mut t = self.clone();
@@ -160,6 +164,24 @@ impl TaskFile {
             o.yaw_deg += RANDOM_YAW_DEG * sym(2);
             o.mass *= 1.0 + RANDOM_SCALE * sym(3);
             o.friction[0] *= 1.0 + RANDOM_SCALE * sym(4);
+        }
+        let base = 5 * t.objects.len() as u64;
+        let handovers = t.steps.iter_mut().filter_map(|s| match s {
+            Step::Handover {
+                arm, pos, yaw_deg, ..
+            } => Some((arm.is_some(), pos, yaw_deg)),
+            _ => None,
+        });
+        for (i, (gripper, at, yaw_deg)) in handovers.enumerate() {
+            let k = base + 3 * i as u64;
+            let sym = |j: u64| 2.0 * unit(seed, k + j) - 1.0;
+            if gripper {
+                at[2] += RANDOM_POS * sym(0);
+            } else {
+                at[0] += RANDOM_POS * sym(0);
+                at[1] += RANDOM_POS * sym(1);
+            }
+            *yaw_deg += RANDOM_YAW_DEG * sym(2);
         }
         t
     }
@@ -444,6 +466,24 @@ pub enum Shape {
 }
 
 impl Shape {
+    /// Half of the vertical extent in an orientation given by the world z row of its rotation
+    /// (`rz`: the world z components of the object's x, y and z axes), metres: how far the
+    /// lowest point lies below the centre, however the object is turned (e.g. a bottle on its
+    /// side).
+    pub fn half_height_turned(&self, rz: [f64; 3]) -> f64 {
+        match self {
+            Shape::Box { half_size } => (0..3).map(|i| rz[i].abs() * half_size[i]).sum(),
+            Shape::Cylinder {
+                radius,
+                half_height,
+            } => {
+                let c = rz[2].clamp(-1.0, 1.0);
+                c.abs() * half_height + (1.0 - c * c).sqrt() * radius
+            }
+            Shape::Sphere { radius } => *radius,
+        }
+    }
+
     /// Half of the vertical extent when upright (yaw only), metres.
     pub fn half_height(&self) -> f64 {
         match self {
@@ -532,6 +572,20 @@ pub enum Step {
     /// Let go of a held object: open the gripper, or end the body hold's press (the arm goes
     /// home); the object is no longer watched.
     Release { object: String },
+    /// A helper hands an object over (the paper's tasks start with the objects held): the
+    /// object is held still where it is put, as a person would hold it, until the robot holds
+    /// it. With `arm`, it goes into that arm's open gripper — its centre at the pinch point
+    /// plus `pos` (pinch frame: x along the jaws' approach, z across the jaws' closing
+    /// direction), its z axis along the pinch frame's z, turned `yaw_deg` about it — and the
+    /// gripper closes on it (the step ends with a gripper hold). Without `arm`, it is held at
+    /// `pos` in the pelvis's heading frame (x, y; z the world height), turned `yaw_deg` from
+    /// the heading, until a later body hold (`wrist_torso_hold`) on it succeeds.
+    Handover {
+        object: String,
+        arm: Option<Arm>,
+        pos: [f64; 3],
+        yaw_deg: f64,
+    },
     /// Keep everything as it is for `duration` s, or until a condition (then `duration` is the
     /// timeout and not meeting it fails the step).
     Wait {
@@ -579,6 +633,21 @@ pub struct BodyHold {
     /// Least outward shoulder roll (rad) while the arm approaches the object; `None`: the
     /// default of `at` (0 in front, 0.5 at the side).
     pub elbow_out: Option<f64>,
+    /// How the wrist comes to the object.
+    pub approach: Approach,
+}
+
+/// How a wrist–torso hold's wrist comes to its object.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Approach {
+    /// Over the object and down beside it (the arm may start anywhere, e.g. hanging between
+    /// the object and the torso).
+    #[default]
+    Over,
+    /// Straight to the pre-hold pose beside the object: the arm is already posed outside it
+    /// (an `arm` step), e.g. before a `handover` puts the object against the torso.
+    Direct,
 }
 
 /// Where a wrist–torso hold holds its object.
@@ -714,6 +783,10 @@ impl PolicyName {
 
 /// How long a `release` step takes (s): open (or lift off) and move the arm home.
 pub const RELEASE_S: f64 = 2.0;
+/// Typical time of a `handover` into a gripper (the gripper closes and settles), s.
+pub const HANDOVER_GRIP_S: f64 = 2.0;
+/// Time a `handover` beside the robot takes: the object is put there and let settle, s.
+pub const HANDOVER_S: f64 = 0.3;
 
 /// How long a walk lasts.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -727,13 +800,33 @@ pub enum WalkUntil {
     Reach(WalkTarget),
 }
 
-/// Where a walk brings the robot: until `object` is at `at` in the pelvis's heading frame
+/// Where a walk brings the robot: until the goal is at `at` in the pelvis's heading frame
 /// (x forward, y left; m), within `tolerance` (m), for [`REACH_SETTLE_S`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WalkTarget {
-    pub object: String,
+    pub goal: ReachGoal,
     pub at: [f64; 2],
     pub tolerance: f64,
+}
+
+/// What a walk to a place steers on.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReachGoal {
+    /// A task object (where it is now, every tick).
+    Object(String),
+    /// A fixed world point (x, y; m): with `at` = [0, 0] the pelvis walks onto it.
+    Point([f64; 2]),
+}
+
+impl WalkTarget {
+    /// The object steered on, if the goal is one.
+    pub fn object(&self) -> Option<&str> {
+        match &self.goal {
+            ReachGoal::Object(o) => Some(o),
+            ReachGoal::Point(_) => None,
+        }
+    }
 }
 
 /// A walk to an object ends once the object has been within tolerance for this long (s): the
@@ -773,6 +866,7 @@ impl Step {
             Step::Arm { .. } => "arm",
             Step::Turn { .. } => "turn",
             Step::Release { .. } => "release",
+            Step::Handover { .. } => "handover",
             Step::Wait { .. } => "wait",
         }
     }
@@ -783,7 +877,7 @@ impl Step {
             Step::GripperGrasp(g) => Some(&g.object),
             Step::GripperPlace(p) => Some(&p.grasp.object),
             Step::WristTorsoHold(h) => Some(&h.object),
-            Step::Release { object } => Some(object),
+            Step::Release { object } | Step::Handover { object, .. } => Some(object),
             Step::Wait {
                 until: Some(WaitUntil::Settled { object }),
                 ..
@@ -791,7 +885,7 @@ impl Step {
             Step::Walk(Walk {
                 until: WalkUntil::Reach(r),
                 ..
-            }) => Some(&r.object),
+            }) => r.object(),
             Step::Hold { .. }
             | Step::Stand { .. }
             | Step::Walk(_)
@@ -821,6 +915,8 @@ impl Step {
                 ..
             } => angle_deg.to_radians().abs() / yaw_rate.abs().max(1e-6),
             Step::Release { .. } => RELEASE_S,
+            Step::Handover { arm: Some(_), .. } => HANDOVER_GRIP_S,
+            Step::Handover { arm: None, .. } => HANDOVER_S,
             // At most the timeout.
             Step::Wait { duration, .. } => *duration,
             other => other.duration().unwrap_or(0.0),
@@ -847,6 +943,7 @@ impl Step {
             | Step::WristTorsoHold(_)
             | Step::Turn { .. }
             | Step::Release { .. }
+            | Step::Handover { .. }
             | Step::Wait { until: Some(_), .. } => None,
         }
     }

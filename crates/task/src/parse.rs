@@ -1,6 +1,8 @@
 //! Task file v0: walk the spanned TOML tree and build a [`TaskFile`].
 
-use crate::{Arm, BodyHold, Criterion, GripperGrasp, GripperPlace, HoldAt, Strategy, TargetFrame};
+use crate::{
+    Approach, Arm, BodyHold, Criterion, GripperGrasp, GripperPlace, HoldAt, Strategy, TargetFrame,
+};
 use std::ops::Range;
 use std::path::Path;
 
@@ -707,6 +709,11 @@ pub(crate) const STEP_KINDS: &[StepKindDef] = &[
         parse: step_release,
     },
     StepKindDef {
+        name: "handover",
+        keys: &["kind", "object", "arm", "pos", "yaw_deg"],
+        parse: step_handover,
+    },
+    StepKindDef {
         name: "wait",
         keys: &["kind", "duration", "until", "object"],
         parse: step_wait,
@@ -734,6 +741,7 @@ pub(crate) const STEP_KINDS: &[StepKindDef] = &[
             "timeout",
             "object",
             "object_at",
+            "to",
             "tolerance",
         ],
         parse: step_walk,
@@ -778,6 +786,7 @@ pub(crate) const STEP_KINDS: &[StepKindDef] = &[
             "press_above",
             "at",
             "elbow_out",
+            "approach",
         ],
         parse: step_wrist_torso_hold,
     },
@@ -829,7 +838,12 @@ fn step_wrist_torso_hold(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -
         1.5,
         "a number in [0, 1.5] (rad): the least outward shoulder roll while approaching",
     )?;
+    let approaches = [("over", Approach::Over), ("direct", Approach::Direct)];
+    let approach = t
+        .opt("approach", |f, v| enum_value(ctx, f, v, &approaches))?
+        .unwrap_or_default();
     Ok(Step::WristTorsoHold(BodyHold {
+        approach,
         elbow_out,
         at,
         press_above,
@@ -1037,6 +1051,44 @@ fn step_release(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step>
     })
 }
 
+fn step_handover(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
+    let object = object_ref(ctx, t, objects)?;
+    let arms = [("left", Arm::Left), ("right", Arm::Right)];
+    let arm = t.opt("arm", |f, v| enum_value(ctx, f, v, &arms))?;
+    let pos = if arm.is_some() {
+        let allowed = "an array of 3 numbers [x, y, z] (metres): the object's centre from the \
+                       pinch point, in the pinch frame";
+        t.opt("pos", |f, v| {
+            numbers::<3>(ctx, f, v, Check::Finite, allowed)
+        })?
+        .unwrap_or([0.0; 3])
+    } else {
+        let allowed = "an array of 3 numbers [x, y, z] (metres): where the object is held, x \
+                       and y in the pelvis's heading frame, z the world height (or `arm` to \
+                       hand it into a gripper)";
+        t.req(ctx, "pos", allowed, |f, v| {
+            numbers::<3>(ctx, f, v, Check::Finite, allowed)
+        })?
+    };
+    let yaw_deg = t
+        .opt("yaw_deg", |f, v| {
+            crate::value::number_with(
+                ctx,
+                f,
+                v,
+                Check::InRange(-180.0, 180.0),
+                Some("a number in [-180, 180] (degrees)"),
+            )
+        })?
+        .unwrap_or(0.0);
+    Ok(Step::Handover {
+        object,
+        arm,
+        pos,
+        yaw_deg,
+    })
+}
+
 fn step_wait(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
     let duration = duration(ctx, t)?;
     let conditions = [("settled", ())];
@@ -1069,7 +1121,7 @@ const VEL_ALLOWED: &str = "a finite number (m/s)";
 const YAW_RATE_ALLOWED: &str = "a finite number (rad/s)";
 
 fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
-    if t.get("object").is_some() || t.get("object_at").is_some() {
+    if t.get("object").is_some() || t.get("object_at").is_some() || t.get("to").is_some() {
         return step_walk_to(ctx, t, objects);
     }
     if let Some(v) = t.get("tolerance") {
@@ -1146,20 +1198,38 @@ fn step_walk_to(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step>
             return Err(ctx.diag(
                 v.span(),
                 t.child(key),
-                format!("a walk to an object steers itself: \"{key}\" does not apply"),
+                format!("a walk to a place steers itself: \"{key}\" does not apply"),
                 Some(
-                    "object, object_at, and optionally vx (top speed), tolerance, policy, timeout"
+                    "object and object_at (or to), and optionally vx (top speed), tolerance, \
+                     policy, timeout"
                         .to_owned(),
                 ),
             ));
         }
     }
-    let object = object_ref(ctx, t, objects)?;
-    let at_allowed = "an array of 2 numbers [x, y]: where the object should end up in the \
-                      robot's frame (m, x forward, y left)";
-    let at = t.req(ctx, "object_at", at_allowed, |f, v| {
-        numbers::<2>(ctx, f, v, Check::Finite, at_allowed)
-    })?;
+    let (goal, at) = if let Some(v) = t.get("to") {
+        for key in ["object", "object_at"] {
+            if let Some(o) = t.get(key) {
+                return Err(ctx.diag(
+                    o.span(),
+                    t.child(key),
+                    format!("a walk to a point (\"to\") has no \"{key}\""),
+                    Some("either to = [x, y], or object and object_at".to_owned()),
+                ));
+            }
+        }
+        let allowed = "an array of 2 numbers [x, y]: the world point the pelvis walks to (m)";
+        let p = numbers::<2>(ctx, &t.child("to"), v, Check::Finite, allowed)?;
+        (crate::ReachGoal::Point(p), [0.0; 2])
+    } else {
+        let object = object_ref(ctx, t, objects)?;
+        let at_allowed = "an array of 2 numbers [x, y]: where the object should end up in the \
+                          robot's frame (m, x forward, y left)";
+        let at = t.req(ctx, "object_at", at_allowed, |f, v| {
+            numbers::<2>(ctx, f, v, Check::Finite, at_allowed)
+        })?;
+        (crate::ReachGoal::Object(object), at)
+    };
     let tolerance =
         opt_positive(ctx, t, "tolerance", "a number > 0 (m)")?.unwrap_or(crate::REACH_TOLERANCE);
     let vx = opt_positive(ctx, t, "vx", "a number > 0 (m/s): the top speed")?
@@ -1173,7 +1243,7 @@ fn step_walk_to(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step>
         vy: 0.0,
         yaw_rate: 0.0,
         until: WalkUntil::Reach(crate::WalkTarget {
-            object,
+            goal,
             at,
             tolerance,
         }),

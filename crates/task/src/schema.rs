@@ -57,7 +57,7 @@ fn key_type(section: &str, key: &str) -> Option<Value> {
             ]
         }),
         ("props", "size") => nums(3),
-        ("steps", "object_at") => nums(2),
+        ("steps", "object_at" | "to") => nums(2),
         (_, "rgba") => json!({
             "type": "array", "items": {"type": "number", "minimum": 0, "maximum": 1},
             "minItems": 4, "maxItems": 4
@@ -79,6 +79,7 @@ fn key_type(section: &str, key: &str) -> Option<Value> {
         (_, "arm") => one_of_strings(&["left", "right"]),
         (_, "strategy") => one_of_strings(&["force", "position"]),
         (_, "at") => one_of_strings(&["front", "side"]),
+        (_, "approach") => one_of_strings(&["over", "direct"]),
         (_, "frame") => one_of_strings(&["world", "pelvis", "heading"]),
         (_, "pre_pre_grasp") => json!({"type": "boolean"}),
         (_, "until") => one_of_strings(&["settled"]),
@@ -93,7 +94,7 @@ fn required(section: &str, kind: &str) -> &'static [&'static str] {
         ("steps", "gripper_grasp" | "wrist_torso_hold") => &["object", "arm"],
         ("steps", "gripper_place") => &["object", "arm", "target"],
         ("steps", "turn") => &["angle_deg"],
-        ("steps", "release") => &["object"],
+        ("steps", "release" | "handover") => &["object"],
         ("steps", "arm") => &["arm"],
         ("props", _) => &["name", "size", "pos"],
         ("success", "on" | "inside") => &["object", "prop"],

@@ -799,3 +799,42 @@ fn a_walk_to_an_object_names_what_does_not_apply_and_what_it_needs() {
     ));
     check(&d, "steps[1].tolerance", 11, 13, &["object"]);
 }
+
+#[test]
+fn a_handover_beside_the_robot_needs_a_pose_and_names_the_key() {
+    // HEAD is 6 lines, the object 6 and a blank: the step's header is line 14.
+    let src = format!(
+        "{HEAD}{}\n[[steps]]\nkind = \"handover\"\nobject = \"a\"\n",
+        object("a", "")
+    );
+    let d = err(&src);
+    check(&d, "steps[1].pos", 14, 1, &["heading frame", "`arm`"]);
+    assert!(d.message.contains("missing"), "{d}");
+    // An unknown arm names the allowed values.
+    let src = format!(
+        "{HEAD}{}\n[[steps]]\nkind = \"handover\"\nobject = \"a\"\narm = \"middle\"\n",
+        object("a", "")
+    );
+    let d = err(&src);
+    check(&d, "steps[1].arm", 17, 7, &["\"left\"", "\"right\""]);
+}
+
+#[test]
+fn a_wrist_torso_hold_approach_is_over_or_direct() {
+    let src = format!(
+        "{HEAD}{}\n[[steps]]\nkind = \"wrist_torso_hold\"\nobject = \"a\"\narm = \"left\"\napproach = \"under\"\n",
+        object("a", "")
+    );
+    let d = err(&src);
+    check(&d, "steps[1].approach", 18, 12, &["\"over\"", "\"direct\""]);
+}
+
+#[test]
+fn a_walk_to_a_point_takes_no_object() {
+    let src = format!(
+        "{HEAD}{}\n[[steps]]\nkind = \"walk\"\nto = [1.0, 0.0]\nobject = \"a\"\n",
+        object("a", "")
+    );
+    let d = err(&src);
+    check(&d, "steps[1].object", 17, 10, &["to = [x, y]", "object_at"]);
+}

@@ -268,3 +268,100 @@ duration = 1.0
         );
     }
 }
+
+#[test]
+fn handover_steps_beside_the_robot_and_into_a_gripper() {
+    let t = ok(r#"
+[task]
+name = "h"
+
+[[objects]]
+name = "b"
+shape = "box"
+size = [0.02, 0.03, 0.03]
+mass = 0.4
+pos = [1.0, 1.0, 0.03]
+
+[[steps]]
+kind = "handover"
+object = "b"
+pos = [0.02, 0.19, 0.93]
+yaw_deg = 5.0
+
+[[steps]]
+kind = "handover"
+object = "b"
+arm = "right"
+
+[[steps]]
+kind = "wrist_torso_hold"
+object = "b"
+arm = "left"
+at = "side"
+approach = "direct"
+"#);
+    assert_eq!(
+        t.steps[0],
+        Step::Handover {
+            object: "b".into(),
+            arm: None,
+            pos: [0.02, 0.19, 0.93],
+            yaw_deg: 5.0
+        }
+    );
+    assert_eq!(
+        t.steps[1],
+        Step::Handover {
+            object: "b".into(),
+            arm: Some(wbhold_task::Arm::Right),
+            pos: [0.0; 3],
+            yaw_deg: 0.0
+        }
+    );
+    let Step::WristTorsoHold(h) = &t.steps[2] else {
+        panic!("{:?}", t.steps[2]);
+    };
+    assert_eq!(h.approach, wbhold_task::Approach::Direct);
+    // Seeds move a handover's pose like an object's start: beside the robot in x and y, in a
+    // gripper only along the jaws' height; the yaw either way.
+    let r = t.randomized(3);
+    let (
+        Step::Handover {
+            pos: p0,
+            yaw_deg: y0,
+            ..
+        },
+        Step::Handover {
+            pos: p1,
+            yaw_deg: y1,
+            ..
+        },
+    ) = (&r.steps[0], &r.steps[1])
+    else {
+        panic!("{:?}", r.steps);
+    };
+    assert!((p0[0] - 0.02).abs() <= 0.02 && (p0[1] - 0.19).abs() <= 0.02);
+    assert!((p0[0] - 0.02).abs() + (p0[1] - 0.19).abs() > 0.0);
+    assert_eq!(p0[2], 0.93);
+    assert_eq!([p1[0], p1[1]], [0.0, 0.0]);
+    assert!(p1[2].abs() <= 0.02 && p1[2] != 0.0);
+    assert!((y0 - 5.0).abs() <= 10.0 && y1.abs() <= 10.0 && *y1 != 0.0);
+    assert_eq!(r, t.randomized(3));
+}
+
+#[test]
+fn the_lowest_point_follows_the_objects_orientation() {
+    let bottle = Shape::Cylinder {
+        radius: 0.03,
+        half_height: 0.08,
+    };
+    assert!((bottle.half_height_turned([0.0, 0.0, 1.0]) - 0.08).abs() < 1e-12);
+    // On its side: the radius.
+    assert!((bottle.half_height_turned([1.0, 0.0, 0.0]) - 0.03).abs() < 1e-12);
+    let b = Shape::Box {
+        half_size: [0.025, 0.035, 0.045],
+    };
+    assert!((b.half_height_turned([0.0, -1.0, 0.0]) - 0.035).abs() < 1e-12);
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    assert!((b.half_height_turned([s, 0.0, s]) - s * 0.07).abs() < 1e-12);
+}
