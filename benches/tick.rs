@@ -82,13 +82,15 @@ fn bench_variants(c: &mut Criterion) {
     g.finish();
 }
 
-/// The full tick mid-task: `tasks/hold_walk.toml` 22 s in — HOMIE walking (its 50 Hz policy
-/// step amortised over the ticks), the wrist pressing the box under admittance control, the
-/// sequencer with its hold monitor and heading hold, physics. (Logging runs on its own thread.)
-fn bench_task_tick(c: &mut Criterion) {
+/// A task run up to `at` s with its last walk made endless, every object in `held` held.
+fn mid_task(
+    file: &str,
+    at: f64,
+    held: &[&str],
+) -> (World, wbhold::sequencer::Sequencer, Vec<wbhold_log::Event>) {
     use wbhold::sequencer::{SeqState, Sequencer};
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tasks/hold_walk.toml");
-    let mut task = wbhold_task::parse_task_file(&path).expect("tasks/hold_walk.toml");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+    let mut task = wbhold_task::parse_task_file(&path).expect(file);
     // The last walk long enough that the bench never reaches its end.
     if let Some(wbhold_task::Step::Walk(walk)) = task
         .steps
@@ -103,28 +105,48 @@ fn bench_task_tick(c: &mut Criterion) {
     let mut seq = Sequencer::new(&task.steps);
     let mut events: Vec<wbhold_log::Event> = Vec::new();
     let mut cmd = vec![0.0; w.sim.nu()];
-    while w.sim.time() < 22.0 {
+    while w.sim.time() < at {
         assert_eq!(
             seq.update(&mut w, &mut events).expect("update"),
             SeqState::Running
         );
         w.tick(&mut cmd).expect("stable");
     }
-    assert!(
-        seq.holds.get("box").is_some(),
-        "the box is held while walking"
-    );
-    let mut g = c.benchmark_group("hold_walk");
-    g.bench_function(
-        "full tick mid-task (sequencer + policy + press + mj_step)",
-        |b| {
-            b.iter(|| {
-                seq.update(&mut w, &mut events).expect("update");
-                w.tick(black_box(&mut cmd)).expect("stable")
-            })
-        },
-    );
-    g.finish();
+    for o in held {
+        assert!(seq.holds.get(o).is_some(), "`{o}` is held while walking");
+    }
+    (w, seq, events)
+}
+
+/// The full tick mid-task, walking: HOMIE (its 50 Hz policy step amortised over the ticks), the
+/// wrists pressing under admittance control, the sequencer with its hold monitor and heading
+/// hold, physics. (Logging runs on its own thread.) `tasks/hold_walk.toml` 22 s in (one box
+/// against the torso) and `tasks/four.toml` 23 s in (two boxes against the torso's sides, a
+/// bottle in each gripper).
+fn bench_task_tick(c: &mut Criterion) {
+    for (group, file, at, held) in [
+        ("hold_walk", "tasks/hold_walk.toml", 22.0, &["box"][..]),
+        (
+            "four",
+            "tasks/four.toml",
+            23.0,
+            &["box_l", "box_r", "bottle_l", "bottle_r"][..],
+        ),
+    ] {
+        let (mut w, mut seq, mut events) = mid_task(file, at, held);
+        let mut cmd = vec![0.0; w.sim.nu()];
+        let mut g = c.benchmark_group(group);
+        g.bench_function(
+            "full tick mid-task (sequencer + policy + press + mj_step)",
+            |b| {
+                b.iter(|| {
+                    seq.update(&mut w, &mut events).expect("update");
+                    w.tick(black_box(&mut cmd)).expect("stable")
+                })
+            },
+        );
+        g.finish();
+    }
 }
 
 criterion_group! {
