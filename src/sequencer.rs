@@ -62,6 +62,56 @@ struct Active {
     still_since: Option<f64>,
     /// The stage machine of a primitive step.
     primitive: Option<Primitive>,
+    /// A `wait` until contact: the object's body and what it must touch.
+    contact: Option<(usize, Touch)>,
+}
+
+/// What a `wait` until contact waits for the object to touch.
+enum Touch {
+    /// Any geom not of the object's own body.
+    Anything,
+    /// A geom of this body (another object).
+    Body(usize),
+    /// One of these geoms (a prop's).
+    Geoms(Vec<usize>),
+}
+
+impl Touch {
+    fn resolve(world: &World, with: Option<&str>) -> Result<Touch, String> {
+        let Some(w) = with else {
+            return Ok(Touch::Anything);
+        };
+        if let Some(b) = world.object_body(w) {
+            return Ok(Touch::Body(b));
+        }
+        let prefix = format!("{w}_");
+        let geoms: Vec<usize> = (0..world.sim.ngeom())
+            .filter(|&g| {
+                let n = world.sim.geom_name(g);
+                n == w || n.starts_with(&prefix)
+            })
+            .collect();
+        if geoms.is_empty() {
+            return Err(format!("no prop or object `{w}` in the scene"));
+        }
+        Ok(Touch::Geoms(geoms))
+    }
+
+    /// Whether a contact of `body` with what this names exists now (allocation-free).
+    fn touching(&self, world: &World, body: usize) -> bool {
+        (0..world.sim.ncon()).any(|i| {
+            let g = world.sim.contact_geoms(i);
+            let b = [world.sim.geom_body(g[0]), world.sim.geom_body(g[1])];
+            (0..2).any(|k| {
+                b[k] == body
+                    && match self {
+                        Touch::Anything => b[1 - k] != body,
+                        Touch::Body(o) => b[1 - k] == *o,
+                        Touch::Geoms(gs) => gs.contains(&g[1 - k]),
+                    }
+            })
+        })
+    }
 }
 
 /// Runs the steps of a task.
@@ -254,6 +304,7 @@ impl Sequencer {
             arm.set_roll_floor(crate::manip::SHOULDER_ROLL_CLEARANCE)
                 .map_err(|e| RunError::Io(e.to_string()))?;
         }
+        let mut contact = None;
         let primitive = match step {
             Step::Hold { height, .. } => {
                 if let Some(h) = height {
@@ -321,6 +372,20 @@ impl Sequencer {
                 Ok(stages) => Some(Primitive::new("release", stages)),
                 Err(why) => return self.not_started(index, time, p, why),
             },
+            Step::Wait {
+                until: Some(WaitUntil::Contact { object, with }),
+                ..
+            } => {
+                let Some(body) = world.object_body(object) else {
+                    let why = format!("unknown object `{object}`");
+                    return self.not_started(index, time, p, why);
+                };
+                match Touch::resolve(world, with.as_deref()) {
+                    Ok(t) => contact = Some((body, t)),
+                    Err(why) => return self.not_started(index, time, p, why),
+                }
+                None
+            }
             Step::Wait { .. } => None,
             Step::Handover {
                 object,
@@ -410,6 +475,7 @@ impl Sequencer {
             last_t: time,
             still_since: None,
             primitive,
+            contact,
         });
         Ok(Ok(()))
     }
@@ -433,6 +499,7 @@ impl Sequencer {
             last_t: time,
             still_since: None,
             primitive: None,
+            contact: None,
         });
         Ok(Err(why))
     }
@@ -578,6 +645,19 @@ impl Sequencer {
                     (elapsed >= *duration).then(|| {
                         Err(format!(
                             "timeout: `{object}` did not settle within {duration:.1} s"
+                        ))
+                    })
+                }
+                Some(WaitUntil::Contact { object, with }) => {
+                    let (body, touch) = a.contact.as_ref()?;
+                    if touch.touching(world, *body) {
+                        return Some(Ok(()));
+                    }
+                    (elapsed >= *duration).then(|| {
+                        Err(format!(
+                            "timeout: `{object}` touched {} within {duration:.1} s",
+                            with.as_deref()
+                                .map_or("nothing".to_owned(), |w| format!("no `{w}`"))
                         ))
                     })
                 }

@@ -232,6 +232,59 @@ tolerance = 0.04
     assert!(body_yaw(world.sim.xquat(world.pelvis)).abs() < 0.1);
 }
 
+#[test]
+fn a_wait_until_contact_ends_when_the_object_touches_what_it_names() {
+    // A cube dropped from 10 cm above a small table; a shelf elsewhere it never touches.
+    let scene = r#"
+[task]
+name = "wait_contact"
+[[props]]
+name = "table"
+kind = "table"
+size = [0.1, 0.1, 0.02]
+pos = [0.8, 0.6, 0.5]          # the top surface's centre
+[[props]]
+name = "shelf"
+kind = "block"
+size = [0.05, 0.05, 0.05]
+pos = [0.8, -0.6, 0.3]
+[[objects]]
+name = "cube"
+shape = "box"
+size = [0.03, 0.03, 0.03]
+mass = 0.2
+pos = [0.8, 0.6, 0.6]
+"#;
+    let steps = |with: &str| {
+        format!(
+            "{scene}[[steps]]\nkind = \"wait\"\nuntil = \"contact\"\nobject = \"cube\"\n{with}duration = 1.0\n"
+        )
+    };
+    let run = |src: String| {
+        let task = wbhold_task::parse_task_str(&src, std::path::Path::new("w.toml")).unwrap();
+        common::run_steps(&task, 5.0)
+    };
+    let (state, seq, world, _) = run(steps("with = \"table\"\n"));
+    assert_eq!(state, SeqState::Finished, "{:?}", seq.results);
+    // Free fall of 7 cm takes 0.12 s: it ended then, not at the 1 s timeout, with the cube on
+    // the table top (0.5 m) — its centre 3 cm above it.
+    let end = seq.results[0].end_s.expect("ended");
+    assert!((0.08..0.4).contains(&end), "ended at {end} s");
+    let c = world.sim.xpos(world.object_body("cube").unwrap());
+    assert!((c[2] - 0.53).abs() < 0.01, "cube at {c:?}");
+    // Anything: the table counts too.
+    let (state, seq, _, _) = run(steps(""));
+    assert_eq!(state, SeqState::Finished, "{:?}", seq.results);
+    // The shelf is never touched: the step fails on its timeout, naming both.
+    let (state, seq, _, _) = run(steps("with = \"shelf\"\n"));
+    assert_eq!(state, SeqState::Failed);
+    let m = &seq.results[0].message;
+    assert!(
+        m.contains("timeout") && m.contains("`cube`") && m.contains("`shelf`"),
+        "{m}"
+    );
+}
+
 /// `frame = "heading"`: x, y from the pelvis in its heading frame, z the world height. The robot
 /// stands turned 8° clockwise, so the heading-frame target is 5 cm from the same numbers read
 /// as world coordinates; as pelvis-frame coordinates z = 0.74 would be 1.5 m up.

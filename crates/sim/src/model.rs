@@ -122,6 +122,9 @@ impl Model {
     pub fn nbody(&self) -> usize {
         self.inner.ffi().nbody as usize
     }
+    pub fn ngeom(&self) -> usize {
+        self.inner.ffi().ngeom as usize
+    }
     pub fn timestep(&self) -> f64 {
         self.inner.opt().timestep
     }

@@ -151,6 +151,12 @@ impl Sim {
         self.data.ffi().ncon.max(0) as usize
     }
 
+    /// The two geoms of contact `i` (< [`Sim::ncon`]); allocation-free, for per-tick checks.
+    pub fn contact_geoms(&self, i: usize) -> [usize; 2] {
+        let c = &self.data.contact()[i];
+        [c.geom1.max(0) as usize, c.geom2.max(0) as usize]
+    }
+
     /// Sets the external force and torque (world frame, at the body's CoM) on a body, kept until
     /// changed (MuJoCo's xfrc_applied).
     pub fn set_external_wrench(&mut self, body: usize, force: [f64; 3], torque: [f64; 3]) {

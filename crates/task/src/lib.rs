@@ -600,6 +600,11 @@ pub enum Step {
 pub enum WaitUntil {
     /// The object moves slower than 2 cm/s for 0.3 s.
     Settled { object: String },
+    /// The object touches `with` (a prop or another object; `None`: anything but itself).
+    Contact {
+        object: String,
+        with: Option<String>,
+    },
 }
 
 /// The keys of an `arm` step's joints, in the arm chain's order (joint `left_<key>_joint` or
@@ -879,7 +884,7 @@ impl Step {
             Step::WristTorsoHold(h) => Some(&h.object),
             Step::Release { object } | Step::Handover { object, .. } => Some(object),
             Step::Wait {
-                until: Some(WaitUntil::Settled { object }),
+                until: Some(WaitUntil::Settled { object } | WaitUntil::Contact { object, .. }),
                 ..
             } => Some(object),
             Step::Walk(Walk {

@@ -220,6 +220,27 @@ fn document(ctx: &Ctx<'_>, root: &Table<'_, '_>) -> R<TaskFile> {
             let mut steps = Vec::with_capacity(tables.len());
             for t in &tables {
                 let s = step(ctx, t, &object_names)?;
+                // `with` may name a prop too: props are known here.
+                if let Step::Wait {
+                    until: Some(WaitUntil::Contact { with: Some(w), .. }),
+                    ..
+                } = &s
+                    && !object_names.contains(w)
+                    && !props.iter().any(|p| &p.name == w)
+                {
+                    let names: Vec<&str> = object_names
+                        .iter()
+                        .map(String::as_str)
+                        .chain(props.iter().map(|p| p.name.as_str()))
+                        .collect();
+                    let span = t.get("with").map_or(t.span.clone(), |v| v.span());
+                    return Err(ctx.diag(
+                        span,
+                        t.child("with"),
+                        format!("no prop or object named {}", crate::value::quote(w)),
+                        Some(one_of(&names)),
+                    ));
+                }
                 if let Some(why) = robot.cannot_run(&s) {
                     let span = t.get("kind").map_or(t.span.clone(), |v| v.span());
                     return Err(ctx.diag(
@@ -715,7 +736,7 @@ pub(crate) const STEP_KINDS: &[StepKindDef] = &[
     },
     StepKindDef {
         name: "wait",
-        keys: &["kind", "duration", "until", "object"],
+        keys: &["kind", "duration", "until", "object", "with"],
         parse: step_wait,
     },
     StepKindDef {
@@ -1091,18 +1112,43 @@ fn step_handover(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step
 
 fn step_wait(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
     let duration = duration(ctx, t)?;
-    let conditions = [("settled", ())];
+    let conditions = [("settled", false), ("contact", true)];
     let until = match t.opt("until", |f, v| enum_value(ctx, f, v, &conditions))? {
-        Some(()) => Some(WaitUntil::Settled {
-            object: object_ref(ctx, t, objects)?,
-        }),
+        Some(contact) => {
+            let object = object_ref(ctx, t, objects)?;
+            let with = t.opt("with", |f, v| {
+                crate::value::string(
+                    ctx,
+                    f,
+                    v,
+                    "the name of a prop or another object (omit it: anything)",
+                )
+                .map(str::to_owned)
+            })?;
+            if let (false, Some(v)) = (contact, t.get("with")) {
+                return Err(ctx.diag(
+                    v.span(),
+                    t.child("with"),
+                    "\"with\" belongs to until = \"contact\"",
+                    Some("until = \"contact\" with it, or remove it".to_owned()),
+                ));
+            }
+            Some(if contact {
+                WaitUntil::Contact { object, with }
+            } else {
+                WaitUntil::Settled { object }
+            })
+        }
         None => {
             if let Some(v) = t.get("object") {
                 return Err(ctx.diag(
                     v.span(),
                     t.child("object"),
                     "an object without a condition",
-                    Some("until = \"settled\" with the object, or no object".to_owned()),
+                    Some(
+                        "until = \"settled\" or \"contact\" with the object, or no object"
+                            .to_owned(),
+                    ),
                 ));
             }
             None

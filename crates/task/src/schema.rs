@@ -36,7 +36,7 @@ fn names<T>(xs: &[(&str, T)]) -> Vec<String> {
 /// The type of a key in a section (`"steps"`, `"objects"`, …).
 fn key_type(section: &str, key: &str) -> Option<Value> {
     Some(match (section, key) {
-        (_, "name" | "object" | "prop") => json!({"type": "string", "minLength": 1}),
+        (_, "name" | "object" | "prop" | "with") => json!({"type": "string", "minLength": 1}),
         (_, "description") => json!({"type": "string"}),
         ("robot", "body") => json!({"type": "string", "enum": names(ROBOT_BODIES)}),
         ("robot", "end_effector" | "left_end_effector" | "right_end_effector") => {
@@ -82,7 +82,7 @@ fn key_type(section: &str, key: &str) -> Option<Value> {
         (_, "approach") => one_of_strings(&["over", "direct"]),
         (_, "frame") => one_of_strings(&["world", "pelvis", "heading"]),
         (_, "pre_pre_grasp") => json!({"type": "boolean"}),
-        (_, "until") => one_of_strings(&["settled"]),
+        (_, "until") => one_of_strings(&["settled", "contact"]),
         _ => return None,
     })
 }

@@ -838,3 +838,20 @@ fn a_walk_to_a_point_takes_no_object() {
     let d = err(&src);
     check(&d, "steps[1].object", 17, 10, &["to = [x, y]", "object_at"]);
 }
+
+#[test]
+fn a_wait_until_contact_names_a_prop_or_an_object() {
+    let wait = |with: &str| {
+        format!(
+            "{HEAD}{}\n[[steps]]\nkind = \"wait\"\nuntil = \"contact\"\nobject = \"a\"\n{with}duration = 1.0\n",
+            object("a", "")
+        )
+    };
+    let d = err(&wait("with = \"bin\"\n"));
+    check(&d, "steps[1].with", 18, 8, &["\"a\""]);
+    assert!(d.message.contains("no prop or object named"), "{d}");
+    // `with` only with a contact.
+    let src = wait("with = \"a\"\n").replace("until = \"contact\"", "until = \"settled\"");
+    let d = err(&src);
+    check(&d, "steps[1].with", 18, 8, &["until = \"contact\""]);
+}
