@@ -1140,8 +1140,8 @@ pub fn wrist_torso_hold(world: &mut World, p: &HoldParams) -> Result<Vec<Stage>,
 }
 
 /// `handover` beside the robot: the object is held still at `pos` (x, y in the pelvis's
-/// heading frame, z the world height), turned `yaw_deg` from the heading, by a helper who
-/// stays beside the robot, until a body hold takes it ([`World::let_go`]).
+/// heading frame at the step's start, z the world height), turned `yaw_deg` from the heading,
+/// until a body hold takes it ([`World::let_go`]).
 pub fn handover_at(
     world: &mut World,
     object: &str,
@@ -1150,7 +1150,7 @@ pub fn handover_at(
 ) -> Result<(), String> {
     let p = world.target_in_world(wbhold_task::TargetFrame::Heading, pos);
     let h = 0.5 * (body_yaw(world.sim.xquat(world.pelvis)) + yaw_deg.to_radians());
-    world.present(object, p, [h.cos(), 0.0, 0.0, h.sin()], false)
+    world.present(object, p, [h.cos(), 0.0, 0.0, h.sin()])
 }
 
 /// Stages of `handover` into a gripper: the gripper opens, the object is held still at the
@@ -1183,7 +1183,7 @@ pub fn handover_into(
         for (i, pi) in p.iter_mut().enumerate() {
             *pi += (0..3).map(|j| r[3 * i + j] * offset[j]).sum::<f64>();
         }
-        w.present(&name, p, wbhold_kin::quat_from_mat(&rot), false)
+        w.present(&name, p, wbhold_kin::quat_from_mat(&rot))
     };
     let name = object.to_string();
     let body = obj.body;

@@ -80,7 +80,6 @@ impl StopReason {
     }
 }
 
-/// The robot and its controllers, set up for a task.
 /// Stiffness of a helper's hand holding a `handover` object (N/m; critically damped for the
 /// object's mass): soft enough for the robot to push the object into place.
 pub const HELPER_STIFFNESS: f64 = 40.0;
@@ -97,19 +96,17 @@ fn quat_mul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
     ]
 }
 
-/// An object a helper's hand holds (`handover`): where, and in which frame.
+/// An object a helper's hand holds (`handover`), and the world pose it holds it at.
 #[derive(Debug, Clone, Copy)]
 struct Presented {
     /// Index in `World::objects`.
     index: usize,
     pos: [f64; 3],
-    /// Orientation `[w, x, y, z]`: in the world, or about z from the heading.
+    /// Orientation `[w, x, y, z]`.
     quat: [f64; 4],
-    /// `pos` and `quat` in the pelvis's heading frame (x, y; z the world height): the helper
-    /// stays beside the robot as it sways.
-    beside: bool,
 }
 
+/// The robot and its controllers, set up for a task.
 pub struct World {
     pub sim: Sim,
     pub control: WholeBody,
@@ -390,37 +387,23 @@ impl World {
         Ok(())
     }
 
-    /// A helper's hand takes the object to a pose (position, quaternion `[w, x, y, z]`) and
-    /// holds it there as a person would, until [`World::let_go`]: the object is put there at
+    /// A helper's hand takes the object to a world pose (position, quaternion `[w, x, y, z]`)
+    /// and holds it there as a person would, until [`World::let_go`]: the object is put there at
     /// rest now, then a spring–damper wrench on it (its weight carried) keeps it there every
     /// tick. The spring is soft ([`HELPER_STIFFNESS`]), so the robot can push the object a few
-    /// centimetres, e.g. against its torso. `beside`: the pose is in the pelvis's heading frame
-    /// (x, y; z the world height, the orientation about z from the heading) and the helper
-    /// follows the robot as it sways; otherwise it is in the world.
-    pub fn present(
-        &mut self,
-        object: &str,
-        pos: [f64; 3],
-        quat: [f64; 4],
-        beside: bool,
-    ) -> Result<(), String> {
+    /// centimetres, e.g. against its torso. (A helper that followed the robot's sway instead
+    /// moved the object away from the arm's world-frame keypoints.)
+    pub fn present(&mut self, object: &str, pos: [f64; 3], quat: [f64; 4]) -> Result<(), String> {
         let index = self
             .objects
             .iter()
             .position(|(n, _)| n == object)
             .ok_or_else(|| format!("unknown object `{object}`"))?;
         self.presented.retain(|h| h.index != index);
-        let h = Presented {
-            index,
-            pos,
-            quat,
-            beside,
-        };
-        self.presented.push(h);
-        let (p, q) = self.helper_target(&h);
+        self.presented.push(Presented { index, pos, quat });
         let (qa, da) = self.object_joints[index];
-        self.sim.qpos_mut()[qa..qa + 3].copy_from_slice(&p);
-        self.sim.qpos_mut()[qa + 3..qa + 7].copy_from_slice(&q);
+        self.sim.qpos_mut()[qa..qa + 3].copy_from_slice(&pos);
+        self.sim.qpos_mut()[qa + 3..qa + 7].copy_from_slice(&quat);
         self.sim.qvel_mut()[da..da + 6].fill(0.0);
         self.sim.forward();
         Ok(())
@@ -444,34 +427,28 @@ impl World {
             .any(|h| self.objects[h.index].0 == object)
     }
 
-    /// Where a helper holds its object now (world position and orientation).
-    fn helper_target(&self, h: &Presented) -> ([f64; 3], [f64; 4]) {
-        if !h.beside {
-            return (h.pos, h.quat);
-        }
-        let p = self.target_in_world(TargetFrame::Heading, h.pos);
-        let half = 0.5 * crate::primitive::body_yaw(self.sim.xquat(self.pelvis));
-        (p, quat_mul([half.cos(), 0.0, 0.0, half.sin()], h.quat))
-    }
-
     /// The helper's wrench on each presented object: a spring–damper to its pose plus its weight.
     fn helper_wrenches(&mut self) {
         for k in 0..self.presented.len() {
-            let h = self.presented[k];
-            let (target, tq) = self.helper_target(&h);
-            let body = self.objects[h.index].1;
-            let (_, da) = self.object_joints[h.index];
-            let m = self.object_specs[h.index].mass;
+            let Presented {
+                index,
+                pos: target,
+                quat: tq,
+            } = self.presented[k];
+            let body = self.objects[index].1;
+            let (_, da) = self.object_joints[index];
+            let m = self.object_specs[index].mass;
             let x = self.sim.xpos(body);
             let q = self.sim.xquat(body);
             let v = &self.sim.qvel()[da..da + 6];
             let k = HELPER_STIFFNESS;
             let c = 2.0 * (k * m).sqrt();
+            let g = self.sim.gravity();
             let mut f = [0.0; 3];
             for a in 0..3 {
-                f[a] = k * (target[a] - x[a]) - c * v[a];
+                // The spring–damper, and the object's weight carried.
+                f[a] = k * (target[a] - x[a]) - c * v[a] - m * g[a];
             }
-            f[2] += m * 9.81;
             // Orientation: the rotation vector of target · q⁻¹ (world frame), and the angular
             // velocity (the free joint's is in the body frame).
             let e = quat_mul(tq, [q[0], -q[1], -q[2], -q[3]]);

@@ -128,6 +128,10 @@ impl Model {
     pub fn timestep(&self) -> f64 {
         self.inner.opt().timestep
     }
+    /// Gravitational acceleration (m/s², world frame).
+    pub fn gravity(&self) -> [f64; 3] {
+        self.inner.opt().gravity
+    }
 
     fn id(&self, ty: MjtObjBase, kind: &'static str, name: &str) -> Result<usize, SimError> {
         self.inner
