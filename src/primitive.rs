@@ -1174,16 +1174,19 @@ pub fn handover_into(
     }
     let friction = world.object_specs[obj.index].friction[0];
     let name = object.to_string();
+    // The object's pose in the pinch frame.
+    let in_pinch = Pose {
+        pos: offset,
+        rot: rot_z(yaw_deg.to_radians()),
+    };
     let present = move |w: &mut World| {
         let site = w.zone_site(side, ArmFrame::Pinch);
-        let c = w.sim.site_xpos(site);
-        let r = w.sim.site_xmat(site);
-        let rot = mat_mul(&r, &rot_z(yaw_deg.to_radians()));
-        let mut p = c;
-        for (i, pi) in p.iter_mut().enumerate() {
-            *pi += (0..3).map(|j| r[3 * i + j] * offset[j]).sum::<f64>();
-        }
-        w.present(&name, p, wbhold_kin::quat_from_mat(&rot))
+        let pinch = Pose {
+            pos: w.sim.site_xpos(site),
+            rot: w.sim.site_xmat(site),
+        };
+        let at = pinch.compose(&in_pinch);
+        w.present(&name, at.pos, at.quat())
     };
     let name = object.to_string();
     let body = obj.body;

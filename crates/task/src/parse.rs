@@ -912,10 +912,12 @@ fn object_ref(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<String>
     name_ref(ctx, t, "object", &names, ("object", "an [[objects]] entry"))
 }
 
+/// The `arm` values.
+const ARMS: [(&str, Arm); 2] = [("left", Arm::Left), ("right", Arm::Right)];
+
 fn arm(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Arm> {
-    let arms = [("left", Arm::Left), ("right", Arm::Right)];
     t.req(ctx, "arm", &one_of(&["left", "right"]), |f, v| {
-        enum_value(ctx, f, v, &arms)
+        enum_value(ctx, f, v, &ARMS)
     })
 }
 
@@ -1074,8 +1076,7 @@ fn step_release(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step>
 
 fn step_handover(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
     let object = object_ref(ctx, t, objects)?;
-    let arms = [("left", Arm::Left), ("right", Arm::Right)];
-    let arm = t.opt("arm", |f, v| enum_value(ctx, f, v, &arms))?;
+    let arm = t.opt("arm", |f, v| enum_value(ctx, f, v, &ARMS))?;
     let pos = if arm.is_some() {
         let allowed = "an array of 3 numbers [x, y, z] (metres): the object's centre from the \
                        pinch point, in the pinch frame";
