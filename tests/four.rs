@@ -17,15 +17,16 @@ fn four_objects_are_carried_two_metres_and_dropped_into_the_bin() {
         pelvis[0] - start[0] > 1.9,
         "walked {pelvis:?} from {start:?}"
     );
-    // Every criterion held, and every object lies low in the bin (outer x 2.16…2.76, floor at
-    // 0.01 m, walls 0.24 m tall), not on the floor outside or caught on a wall.
+    // Every criterion held, and every object lies in the bin (outer x 2.11…2.71, |y| < 0.45,
+    // its floor's top at 0.07 m, rim at 0.17 m): not on the floor outside or under the bin's
+    // overhang, not caught on a wall.
     let criteria = s["criteria"].as_array().expect("criteria");
     assert_eq!(criteria.len(), 4);
     assert!(criteria.iter().all(|c| c["ok"] == true), "{criteria:?}");
     for o in s["objects"].as_array().expect("objects") {
         let p = num(&o["pos"]);
         assert!(
-            (2.17..2.75).contains(&p[0]) && p[1].abs() < 0.44 && p[2] < 0.12,
+            (2.13..2.69).contains(&p[0]) && p[1].abs() < 0.43 && (0.07..0.17).contains(&p[2]),
             "{} at {p:?}",
             o["name"]
         );
