@@ -1251,8 +1251,11 @@ pub fn body_hold_check(w: &World, side: usize, body: usize, frame: ArmFrame) -> 
 /// How far a body hold's wrist backs away from the torso when it releases (m).
 pub const RELEASE_OPEN: f64 = 0.04;
 
-/// Stages of `release`: a gripper opens (then the arm goes home); a body hold's arm goes home,
-/// which ends its press. Fails if the object is not held.
+/// Stages of `release`: a gripper opens (then the arm goes home); a body hold's wrist backs
+/// off the torso, then the arm goes home. An arm that still holds something else — a gripper
+/// that opens on an arm pressing a box, a body hold let go by an arm whose gripper still holds
+/// an object — stays where it is: home would swing the other object round. Fails if the
+/// object is not held.
 pub fn release(
     world: &mut World,
     object: &str,
@@ -1310,6 +1313,13 @@ pub fn release(
             settle: 0.3,
             stop_when: None,
         });
+        let gripping = holds
+            .list()
+            .iter()
+            .any(|o| o.side == side && o.kind == crate::holds::HoldKind::Gripper);
+        if gripping {
+            return Ok(stages);
+        }
     }
     stages.push(Stage::Home {
         side,
