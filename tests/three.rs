@@ -16,18 +16,8 @@ fn step_on(task: &wbhold_task::TaskFile, kind: &str, object: &str) -> usize {
 
 #[test]
 fn three_objects_are_carried_two_metres_and_set_down_on_the_table() {
-    let s = common::run_task_cli("three.toml", "three_task");
-    assert_eq!(s["success"], serde_json::Value::Bool(true), "{s}");
+    let s = common::run_carry_task("three.toml", "three_task", 5, 1.9);
     let num = common::numbers;
-    let pelvis = num(&s["pelvis_end"]);
-    let start = num(&s["pelvis_start"]);
-    assert!(
-        pelvis[0] - start[0] > 1.9,
-        "walked {pelvis:?} from {start:?}"
-    );
-    let criteria = s["criteria"].as_array().expect("criteria");
-    assert_eq!(criteria.len(), 5);
-    assert!(criteria.iter().all(|c| c["ok"] == true), "{criteria:?}");
     // Each lies on the table top (x 2.14…2.74, |y| < 0.5, top at 0.72 m): the bottles stand
     // (centre 8 cm up), the box rests on a face (centre 2.5–3.5 cm up), none on the floor.
     for o in s["objects"].as_array().expect("objects") {
@@ -55,21 +45,14 @@ fn the_side_box_and_the_right_bottle_stay_held_while_the_left_bottle_is_placed()
     assert_eq!(state, SeqState::Finished, "{:?}", seq.results);
     let p = world.sim.xpos(world.pelvis);
     assert!(p[0] > 1.9, "pelvis {p:?}");
-    for (name, kind) in [
-        ("box_r", HoldKind::WristTorso),
-        ("bottle_r", HoldKind::Gripper),
-    ] {
-        let h = seq
-            .holds
-            .get(name)
-            .unwrap_or_else(|| panic!("`{name}` held"));
-        assert_eq!(h.kind, kind, "{name}");
-        let o = world.sim.xpos(h.body);
-        assert!(
-            (o[0] - p[0]).hypot(o[1] - p[1]) < 0.4 && o[2] > 0.8,
-            "{name} at {o:?}, pelvis {p:?}"
-        );
-    }
+    common::assert_carried(
+        &seq,
+        &world,
+        &[
+            ("box_r", HoldKind::WristTorso),
+            ("bottle_r", HoldKind::Gripper),
+        ],
+    );
     assert!(seq.holds.get("bottle_l").is_none());
     assert!(!events.iter().any(|e| e.name == "hold_broken"));
 }

@@ -110,6 +110,51 @@ pub fn run_task_cli(task: &str, scratch_name: &str) -> serde_json::Value {
         .expect("summary is JSON")
 }
 
+/// Runs a carrying task (`tasks/<task>`) from the CLI and checks the outcome every one shares:
+/// it succeeded, all `criteria` criteria held, and the pelvis went more than `walked` m
+/// forward. Returns the summary.
+pub fn run_carry_task(
+    task: &str,
+    scratch_name: &str,
+    criteria: usize,
+    walked: f64,
+) -> serde_json::Value {
+    let s = run_task_cli(task, scratch_name);
+    assert_eq!(s["success"], serde_json::Value::Bool(true), "{s}");
+    let pelvis = numbers(&s["pelvis_end"]);
+    let start = numbers(&s["pelvis_start"]);
+    assert!(
+        pelvis[0] - start[0] > walked,
+        "walked {pelvis:?} from {start:?}"
+    );
+    let c = s["criteria"].as_array().expect("criteria");
+    assert_eq!(c.len(), criteria);
+    assert!(c.iter().all(|c| c["ok"] == true), "{c:?}");
+    s
+}
+
+/// Asserts that each named object is held, in the named kind of hold, and carried: within
+/// 0.4 m of the pelvis (horizontally) and above 0.8 m.
+pub fn assert_carried(
+    seq: &wbhold::sequencer::Sequencer,
+    world: &wbhold::World,
+    held: &[(&str, wbhold::holds::HoldKind)],
+) {
+    let p = world.sim.xpos(world.pelvis);
+    for (name, kind) in held {
+        let h = seq
+            .holds
+            .get(name)
+            .unwrap_or_else(|| panic!("`{name}` held"));
+        assert_eq!(h.kind, *kind, "{name}");
+        let o = world.sim.xpos(h.body);
+        assert!(
+            (o[0] - p[0]).hypot(o[1] - p[1]) < 0.4 && o[2] > 0.8,
+            "{name} at {o:?}, pelvis {p:?}"
+        );
+    }
+}
+
 /// A JSON array of numbers.
 pub fn numbers(v: &serde_json::Value) -> Vec<f64> {
     v.as_array()
