@@ -344,9 +344,7 @@ pub struct ObjectInfo {
 
 pub fn object_info(world: &World, name: &str) -> Result<ObjectInfo, String> {
     let index = world
-        .objects
-        .iter()
-        .position(|(n, _)| n == name)
+        .object_index(name)
         .ok_or_else(|| format!("no object named {name:?}"))?;
     let spec = &world.object_specs[index];
     Ok(ObjectInfo {
@@ -1266,6 +1264,12 @@ pub fn release(
         format!("not held: `{object}` is in no grasp or hold (grasp or hold it first)")
     })?;
     let side = h.side;
+    // The same arm still holds something else (a box it presses, a bottle in its gripper): it
+    // stays where it is, since home would swing that object round.
+    let keeps_holding = holds
+        .list()
+        .iter()
+        .any(|o| o.side == side && o.object != object);
     let mut stages = Vec::new();
     if h.kind == crate::holds::HoldKind::Gripper {
         stages.push(Stage::Grip {
@@ -1274,14 +1278,6 @@ pub fn release(
             rate: Some(2.0),
             wait: GripWait::Time(0.8),
         });
-        // The same arm also holds something against the body: it stays where it is.
-        let pressing = holds
-            .list()
-            .iter()
-            .any(|o| o.side == side && o.kind != crate::holds::HoldKind::Gripper);
-        if pressing {
-            return Ok(stages);
-        }
     } else {
         // A body hold opens first: the wrist backs away from the torso (horizontally), so the
         // object drops free instead of being swept along by the arm on its way home (with the
@@ -1313,17 +1309,12 @@ pub fn release(
             settle: 0.3,
             stop_when: None,
         });
-        let gripping = holds
-            .list()
-            .iter()
-            .any(|o| o.side == side && o.kind == crate::holds::HoldKind::Gripper);
-        if gripping {
-            return Ok(stages);
-        }
     }
-    stages.push(Stage::Home {
-        side,
-        duration: 1.2,
-    });
+    if !keeps_holding {
+        stages.push(Stage::Home {
+            side,
+            duration: 1.2,
+        });
+    }
     Ok(stages)
 }

@@ -271,11 +271,13 @@ impl World {
     /// Vertical load on a wrist's force sensor (N): what the gripper and its contents weigh on
     /// the arm.
     /// Body id of a task object.
+    /// The index of a task object in `objects` (and `object_specs`), by name.
+    pub fn object_index(&self, name: &str) -> Option<usize> {
+        self.objects.iter().position(|(n, _)| n == name)
+    }
+
     pub fn object_body(&self, name: &str) -> Option<usize> {
-        self.objects
-            .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, b)| *b)
+        self.object_index(name).map(|i| self.objects[i].1)
     }
 
     pub fn wrist_load(&self, side: usize) -> f64 {
@@ -395,9 +397,7 @@ impl World {
     /// moved the object away from the arm's world-frame keypoints.)
     pub fn present(&mut self, object: &str, pos: [f64; 3], quat: [f64; 4]) -> Result<(), String> {
         let index = self
-            .objects
-            .iter()
-            .position(|(n, _)| n == object)
+            .object_index(object)
             .ok_or_else(|| format!("unknown object `{object}`"))?;
         self.presented.retain(|h| h.index != index);
         self.presented.push(Presented { index, pos, quat });
@@ -411,7 +411,7 @@ impl World {
 
     /// The helper lets go of the object (if it held it): physics alone takes it from here.
     pub fn let_go(&mut self, object: &str) {
-        if let Some(index) = self.objects.iter().position(|(n, _)| n == object) {
+        if let Some(index) = self.object_index(object) {
             if self.presented.iter().any(|h| h.index == index) {
                 self.sim
                     .set_external_wrench(self.objects[index].1, [0.0; 3], [0.0; 3]);
@@ -422,9 +422,8 @@ impl World {
 
     /// Whether a helper holds the object.
     pub fn is_presented(&self, object: &str) -> bool {
-        self.presented
-            .iter()
-            .any(|h| self.objects[h.index].0 == object)
+        self.object_index(object)
+            .is_some_and(|i| self.presented.iter().any(|h| h.index == i))
     }
 
     /// The helper's wrench on each presented object: a spring–damper to its pose plus its weight.

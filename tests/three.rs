@@ -88,12 +88,6 @@ fn letting_go_of_the_side_box_leaves_the_arm_that_still_grips_in_place() {
     let h = seq.holds.get("bottle_r").expect("the bottle still gripped");
     assert_eq!(h.kind, HoldKind::Gripper);
     // The box dropped onto the table top (0.72 m) and lies there.
-    let body = world
-        .objects
-        .iter()
-        .find(|(n, _)| n == "box_r")
-        .map(|(_, b)| *b)
-        .expect("box_r");
-    let b = world.sim.xpos(body);
+    let b = world.sim.xpos(world.object_body("box_r").expect("box_r"));
     assert!((0.74..0.76).contains(&b[2]) && b[0] > 2.14, "box at {b:?}");
 }
