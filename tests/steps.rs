@@ -32,8 +32,7 @@ duration = 5.0
 #[test]
 fn the_torso_turns_with_a_hold_then_the_release_lets_the_object_go() {
     let src = format!("{}{STEPS}", common::WRIST_BOX_SCENE);
-    let task = wbhold_task::parse_task_str(&src, std::path::Path::new("steps.toml")).unwrap();
-    let (state, seq, world, events) = common::run_steps(&task, 40.0);
+    let (state, seq, world, events) = common::run_src(&src, 40.0);
     assert_eq!(state, SeqState::Finished, "{:?}", seq.results);
     // The waist turned (torso yaw relative to the pelvis).
     let torso = world.sim.model().body_id("torso_link").unwrap();
@@ -64,8 +63,7 @@ fn releasing_an_object_that_is_not_held_fails_naming_it() {
         "[[steps]]\nkind = \"wrist_torso_hold\"\nobject = \"box\"\narm = \"left\"\n",
         "",
     );
-    let task = wbhold_task::parse_task_str(&src, std::path::Path::new("steps.toml")).unwrap();
-    let (state, seq, _, _) = common::run_steps(&task, 20.0);
+    let (state, seq, _, _) = common::run_src(&src, 20.0);
     assert_eq!(state, SeqState::Failed);
     let failed = seq.results.iter().find(|r| !r.ok).expect("a failed step");
     assert_eq!(failed.kind, "release");
@@ -132,8 +130,7 @@ arm = "left"
 shoulder_roll = 0.4
 "#;
     let src = format!("{}{steps}", common::WRIST_BOX_SCENE);
-    let task = wbhold_task::parse_task_str(&src, std::path::Path::new("arm.toml")).unwrap();
-    let (state, seq, world, _) = common::run_steps(&task, 40.0);
+    let (state, seq, world, _) = common::run_src(&src, 40.0);
     // The right arm went where the step said (the model's joints, by name; the left hold then
     // moved it a further OTHER_ARM_ASIDE out) ...
     let q = |name: &str| {
@@ -156,8 +153,7 @@ shoulder_roll = 0.4
     // An angle outside the joint's range is unreachable, with the range.
     let bad = "[[steps]]\nkind = \"arm\"\narm = \"left\"\nshoulder_roll = 3.0\n";
     let src = format!("{}{bad}", common::WRIST_BOX_SCENE);
-    let task = wbhold_task::parse_task_str(&src, std::path::Path::new("arm.toml")).unwrap();
-    let (state, seq, _, _) = common::run_steps(&task, 5.0);
+    let (state, seq, _, _) = common::run_src(&src, 5.0);
     assert_eq!(state, SeqState::Failed);
     let why = &seq.results[0].message;
     assert!(
@@ -192,8 +188,7 @@ object = "cube"
 object_at = [0.5, 0.05]
 tolerance = 0.03
 "#;
-    let task = wbhold_task::parse_task_str(src, std::path::Path::new("walk_to.toml")).unwrap();
-    let (state, seq, world, _) = common::run_steps(&task, 40.0);
+    let (state, seq, world, _) = common::run_src(src, 40.0);
     assert_eq!(state, SeqState::Finished, "{:?}", seq.results);
     // The cube (1.2, 0.15) now sits 0.5 m ahead and 5 cm to the left of the pelvis, in its
     // heading frame: the robot walked ≈ 0.8 m forward and stepped ≈ 10 cm left.
@@ -220,8 +215,7 @@ kind = "walk"
 to = [0.8, 0.12]
 tolerance = 0.04
 "#;
-    let task = wbhold_task::parse_task_str(src, std::path::Path::new("walk_to.toml")).unwrap();
-    let (state, seq, world, _) = common::run_steps(&task, 40.0);
+    let (state, seq, world, _) = common::run_src(src, 40.0);
     assert_eq!(state, SeqState::Finished, "{:?}", seq.results);
     // ≈ 0.85 m forward from where HOMIE settled and 12 cm to the left, heading kept.
     let p = world.sim.xpos(world.pelvis);
@@ -260,10 +254,7 @@ pos = [0.8, 0.6, 0.6]
             "{scene}[[steps]]\nkind = \"wait\"\nuntil = \"contact\"\nobject = \"cube\"\n{with}duration = 1.0\n"
         )
     };
-    let run = |src: String| {
-        let task = wbhold_task::parse_task_str(&src, std::path::Path::new("w.toml")).unwrap();
-        common::run_steps(&task, 5.0)
-    };
+    let run = |src: String| common::run_src(&src, 5.0);
     let (state, seq, world, _) = run(steps("with = \"table\"\n"));
     assert_eq!(state, SeqState::Finished, "{:?}", seq.results);
     // Free fall of 7 cm takes 0.12 s: it ended then, not at the 1 s timeout, with the cube on
@@ -298,8 +289,7 @@ fn a_place_in_the_heading_frame_lands_ahead_of_the_robot_at_the_given_height() {
             "frame = \"heading\"\ntarget = [0.36, 0.10, 0.74]",
         );
     assert!(src.contains("frame = \"heading\""));
-    let task = wbhold_task::parse_task_str(&src, std::path::Path::new("heading.toml")).unwrap();
-    let (state, _, world, events) = common::run_steps(&task, 20.0);
+    let (state, _, world, events) = common::run_src(&src, 20.0);
     assert_eq!(state, SeqState::Finished, "{events:#?}");
     let b = world.sim.xpos(world.object_body("bottle").unwrap());
     let want = world.target_in_world(wbhold_task::TargetFrame::Heading, [0.36, 0.10, 0.74]);

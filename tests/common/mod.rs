@@ -189,6 +189,20 @@ pub fn run_steps(
     (state, seq, world, events)
 }
 
+/// Parses a task from TOML text and runs its steps as [`run_steps`] does.
+pub fn run_src(
+    src: &str,
+    cap_s: f64,
+) -> (
+    wbhold::sequencer::SeqState,
+    wbhold::sequencer::Sequencer,
+    wbhold::World,
+    Vec<wbhold_log::Event>,
+) {
+    let task = wbhold_task::parse_task_str(src, Path::new("test.toml")).expect("the task parses");
+    run_steps(&task, cap_s)
+}
+
 /// A 0.5 kg box on a small stand just in front of the torso's left half (as in
 /// tasks/wrist_hold.toml), without steps: tests append theirs.
 pub const WRIST_BOX_SCENE: &str = r#"
