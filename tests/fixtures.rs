@@ -1,12 +1,23 @@
-//! The regression guard: every shipped task's default-seed run, as a user sees it, against its
+//! The regression guard: every shipped task's default-seed run, as a user runs it, against its
 //! recorded fixture (`tests/fixtures/<task>.json`) — the run summary without its wall-clock
 //! fields, and per MCAP topic the message count and a SHA-256 over every message's log time and
 //! payload, in file order. Runs are deterministic for a task file and seed, so any difference is
 //! a changed trajectory or a changed log.
 //!
+//! **Platforms.** The last bits of floating point depend on the machine in two places: glibc
+//! picks its math functions' implementations (SSE2, AVX, FMA) from the CPU, and tract picks its
+//! matrix kernels from the CPU's vendor and instruction set. The fixture runs pin the first to
+//! the SSE2 code every x86-64 machine has (`GLIBC_TUNABLES`) and the second to the
+//! vendor-neutral kernels (`TRACT_X86_KIND=other`); what remains is tract's instruction-set tier
+//! (AVX-512, AVX2 + FMA, or neither), which names the platform a record belongs to. On a
+//! platform with its record the run must match it exactly. On one without, the test runs the
+//! task twice and checks that the two runs are identical (determinism), and says so, with the
+//! outcome beside the recorded one (a marginal task — `side_hold.toml`, 2/20 seeds — may end
+//! differently on another platform's last bits, which says nothing about the change under test).
+//!
 //! A change that alters a trajectory on purpose re-records the fixtures in a commit of its own
-//! that says why: `WBHOLD_RECORD_FIXTURES=1 cargo test --release --test fixtures`. Without that
-//! variable a missing fixture fails the test (it is never written silently).
+//! that says why: `WBHOLD_RECORD_FIXTURES=1 cargo test --release --test fixtures` (it records
+//! the current platform's entry). Without that variable a missing fixture fails the test.
 mod common;
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
@@ -14,6 +25,30 @@ use std::path::{Path, PathBuf};
 
 /// Summary fields that depend on the wall clock or the output path.
 const UNSTABLE_FIELDS: [&str; 3] = ["wall_time_s", "real_time_factor", "mcap"];
+
+/// The environment of a fixture run: glibc's math on its SSE2 code, tract's kernels without
+/// a vendor's cost model.
+const PINNED_ENV: [(&str, &str); 2] = [
+    ("GLIBC_TUNABLES", "glibc.cpu.hwcaps=-AVX,-AVX2,-FMA,-FMA4"),
+    ("TRACT_X86_KIND", "other"),
+];
+
+/// The platform a record is exact for: the architecture and tract's instruction-set tier.
+fn platform() -> String {
+    #[cfg(target_arch = "x86_64")]
+    let tier = if std::arch::is_x86_feature_detected!("avx512f") {
+        "avx512"
+    } else if std::arch::is_x86_feature_detected!("fma")
+        && std::arch::is_x86_feature_detected!("avx2")
+    {
+        "fma"
+    } else {
+        "generic"
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let tier = "generic";
+    format!("{}-{tier}", std::env::consts::ARCH)
+}
 
 fn fixture_path(task: &str) -> PathBuf {
     let stem = task.trim_end_matches(".toml");
@@ -47,20 +82,26 @@ fn topic_digests(mcap: &Path) -> serde_json::Value {
     serde_json::Value::Object(map)
 }
 
-/// Runs `tasks/<task>` at its default seed with the CLI and returns what the fixture holds.
-fn observe(task: &str) -> serde_json::Value {
-    let dir = common::scratch(&format!("fixture-{task}"));
+/// Runs `tasks/<task>` at its default seed with the CLI (in the pinned environment) and returns
+/// what a record holds.
+fn observe(task: &str, run: &str) -> serde_json::Value {
+    let dir = common::scratch(&format!("fixture-{task}-{run}"));
     let mcap = dir.join("run.mcap");
     let summary = dir.join("summary.json");
-    let out = common::wbhold(&[
-        "run",
-        &format!("tasks/{task}"),
-        "--quiet",
-        "--out",
-        mcap.to_str().expect("utf-8 path"),
-        "--summary",
-        summary.to_str().expect("utf-8 path"),
-    ]);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_wbhold"))
+        .args([
+            "run",
+            &format!("tasks/{task}"),
+            "--quiet",
+            "--out",
+            mcap.to_str().expect("utf-8 path"),
+            "--summary",
+            summary.to_str().expect("utf-8 path"),
+        ])
+        .envs(PINNED_ENV)
+        .current_dir(common::repo())
+        .output()
+        .expect("spawn wbhold");
     // Exit 0 or 1 (a task that fails its criteria still has a fixture); 2 is an error.
     assert!(
         out.status.code().is_some_and(|c| c <= 1),
@@ -77,23 +118,72 @@ fn observe(task: &str) -> serde_json::Value {
     serde_json::json!({ "summary": s, "topics": topic_digests(&mcap) })
 }
 
+/// The verdicts of a run: success, how it stopped, each step's kind and verdict, each
+/// criterion's, and what is held at the end.
+fn outcome(record: &serde_json::Value) -> serde_json::Value {
+    let s = &record["summary"];
+    let pick = |list: &serde_json::Value, keys: &[&str]| -> serde_json::Value {
+        list.as_array()
+            .map(|a| {
+                a.iter()
+                    .map(|x| keys.iter().map(|k| x[*k].clone()).collect::<Vec<_>>())
+                    .collect::<Vec<_>>()
+            })
+            .map_or(serde_json::Value::Null, |v| serde_json::json!(v))
+    };
+    serde_json::json!({
+        "success": s["success"],
+        "fell": s["fell"],
+        "stop_reason": s["stop_reason"],
+        "steps": pick(&s["steps"], &["kind", "ok"]),
+        "criteria": pick(&s["criteria"], &["kind", "object", "ok"]),
+        "held": pick(&s["held"], &["object", "kind"]),
+    })
+}
+
 fn check(task: &str) {
-    let got = observe(task);
+    let platform = platform();
     let path = fixture_path(task);
+    let mut fixture: serde_json::Value = match std::fs::read_to_string(&path) {
+        Ok(text) => serde_json::from_str(&text).expect("fixture is JSON"),
+        Err(_) => serde_json::json!({ "platforms": {} }),
+    };
+    let got = observe(task, "a");
     if std::env::var_os("WBHOLD_RECORD_FIXTURES").is_some() {
         std::fs::create_dir_all(path.parent().expect("fixtures folder")).expect("mkdir");
-        let text = serde_json::to_string_pretty(&got).expect("JSON") + "\n";
+        fixture["platforms"][&platform] = got;
+        let text = serde_json::to_string_pretty(&fixture).expect("JSON") + "\n";
         std::fs::write(&path, text).expect("write the fixture");
         return;
     }
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+    let records = fixture["platforms"]
+        .as_object()
+        .cloned()
+        .unwrap_or_default();
+    let Some(any) = records.values().next() else {
         panic!(
-            "{}: {e}; record it with WBHOLD_RECORD_FIXTURES=1 cargo test --release --test \
-             fixtures",
+            "{}: no record; record it with WBHOLD_RECORD_FIXTURES=1 cargo test --release \
+             --test fixtures",
             path.display()
         )
-    });
-    let want: serde_json::Value = serde_json::from_str(&text).expect("fixture is JSON");
+    };
+    let Some(want) = records.get(&platform) else {
+        // No record for this platform: the run is deterministic here.
+        let again = observe(task, "b");
+        assert_eq!(got, again, "tasks/{task}: two runs differ on {platform}");
+        let (recorded, here) = (outcome(any), outcome(&got));
+        eprintln!(
+            "tasks/{task}: no record for platform {platform} (recorded: {:?}); checked that two \
+             runs are identical; outcome {}",
+            records.keys().collect::<Vec<_>>(),
+            if recorded == here {
+                "as recorded".to_string()
+            } else {
+                format!("differs: recorded {recorded}, here {here}")
+            }
+        );
+        return;
+    };
     assert_eq!(
         want["summary"], got["summary"],
         "tasks/{task}: the run summary changed"
@@ -120,12 +210,8 @@ fn every_shipped_task_has_a_fixture_test() {
     let mut missing = Vec::new();
     for e in std::fs::read_dir(common::repo().join("tasks")).expect("tasks/") {
         let name = e.expect("entry").file_name().to_string_lossy().into_owned();
-        if name.ends_with(".toml")
-            && !src.contains(&format!(
-                "fixture!({}, \"{name}\")",
-                name.trim_end_matches(".toml")
-            ))
-        {
+        let stem = name.trim_end_matches(".toml");
+        if name.ends_with(".toml") && !src.contains(&format!("fixture!({stem}, \"{name}\")")) {
             missing.push(name);
         }
     }
