@@ -2,24 +2,25 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::path::Path;
-use wbhold::World;
+use wbhold_behavior::Sequencer;
+use wbhold_robot::Robot;
+use wbhold_runtime::Runner;
 
-fn world() -> World {
+fn world() -> Robot {
     world_of(wbhold_task::RobotOptions::default())
 }
 
 /// The standing scene with a robot variant, settled.
-fn world_of(robot: wbhold_task::RobotOptions) -> World {
+fn world_of(robot: wbhold_task::RobotOptions) -> Robot {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tasks/stand.toml");
     let mut task = wbhold_task::parse_task_file(&path).expect("tasks/stand.toml");
     task.robot.body = robot.body;
     task.robot.end_effectors = robot.end_effectors;
     let assets = wbhold_sim::Assets::locate().expect("assets (WBHOLD_ASSETS)");
-    let mut w = World::new(&assets, &task).expect("world");
+    let mut w = Robot::new(&assets, &task).expect("world");
     // Settle for a second so the bench measures steady standing, not the first contact.
-    let mut cmd = vec![0.0; w.sim.nu()];
     for _ in 0..1000 {
-        w.tick(&mut cmd).expect("stable");
+        w.tick().expect("stable");
     }
     w
 }
@@ -27,31 +28,33 @@ fn world_of(robot: wbhold_task::RobotOptions) -> World {
 fn bench_tick(c: &mut Criterion) {
     let mut g = c.benchmark_group("stand");
     let mut w = world();
-    let mut cmd = vec![0.0; w.sim.nu()];
     g.bench_function("tick (controller + mj_step)", |b| {
-        b.iter(|| w.tick(black_box(&mut cmd)).expect("stable"))
+        b.iter(|| black_box(&mut w).tick().expect("stable"))
     });
     // Physics alone from the same standing state every iteration (without the controller the
     // robot would fall and the contact set would change): restore qpos/qvel, keep the last ctrl.
     let mut w = world();
-    let (q0, v0) = (w.sim.qpos().to_vec(), w.sim.qvel().to_vec());
+    let (q0, v0) = (w.sim().qpos().to_vec(), w.sim().qvel().to_vec());
     g.bench_function("mj_step alone", |b| {
         b.iter(|| {
-            w.sim.qpos_mut().copy_from_slice(&q0);
-            w.sim.qvel_mut().copy_from_slice(&v0);
-            w.sim.step().expect("stable")
+            let sim = w.sim_mut();
+            sim.qpos_mut().copy_from_slice(&q0);
+            sim.qvel_mut().copy_from_slice(&v0);
+            sim.step().expect("stable")
         })
     });
     let mut w = world();
-    w.sim.step1();
+    w.sim_mut().step1();
+    let mut control = w.control().clone();
+    let mut cmd = vec![0.0; w.sim().nu()];
     g.bench_function("controller alone", |b| {
-        b.iter(|| w.control.compute(&w.sim, black_box(&mut cmd)))
+        b.iter(|| control.compute(w.sim(), black_box(&mut cmd)))
     });
     g.bench_function("upper-body controller (PID + inverse dynamics)", |b| {
-        b.iter(|| w.control.upper.compute(&w.sim, black_box(&mut cmd)))
+        b.iter(|| control.upper.compute(w.sim(), black_box(&mut cmd)))
     });
     g.bench_function("standing controller (legs)", |b| {
-        b.iter(|| w.control.legs.compute(&w.sim, black_box(&mut cmd)))
+        b.iter(|| control.legs.compute(w.sim(), black_box(&mut cmd)))
     });
     g.finish();
 }
@@ -73,22 +76,16 @@ fn bench_variants(c: &mut Criterion) {
             ..RobotOptions::default()
         };
         let mut w = world_of(robot);
-        let mut cmd = vec![0.0; w.sim.nu()];
         g.bench_function(
             format!("stand tick {} + {}", body.as_str(), hand.as_str()),
-            |b| b.iter(|| w.tick(black_box(&mut cmd)).expect("stable")),
+            |b| b.iter(|| black_box(&mut w).tick().expect("stable")),
         );
     }
     g.finish();
 }
 
 /// A task run up to `at` s with its last walk made endless, every object in `held` held.
-fn mid_task(
-    file: &str,
-    at: f64,
-    held: &[&str],
-) -> (World, wbhold::sequencer::Sequencer, Vec<wbhold_log::Event>) {
-    use wbhold::sequencer::{SeqState, Sequencer};
+fn mid_task(file: &str, at: f64, held: &[&str]) -> Runner<Sequencer> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
     let mut task = wbhold_task::parse_task_file(&path).expect(file);
     // The last walk long enough that the bench never reaches its end.
@@ -101,26 +98,26 @@ fn mid_task(
         walk.timeout = None;
     }
     let assets = wbhold_sim::Assets::locate().expect("assets (WBHOLD_ASSETS)");
-    let mut w = World::new(&assets, &task).expect("world");
-    let mut seq = Sequencer::new(&task.steps);
-    let mut events: Vec<wbhold_log::Event> = Vec::new();
-    let mut cmd = vec![0.0; w.sim.nu()];
-    while w.sim.time() < at {
+    let robot = Robot::new(&assets, &task).expect("world");
+    let mut runner = Runner::new(robot, Sequencer::new(&task.steps));
+    while runner.robot().time() < at {
         assert_eq!(
-            seq.update(&mut w, &mut events).expect("update"),
-            SeqState::Running
+            runner.step(false, false).expect("step"),
+            None,
+            "the run ended"
         );
-        w.tick(&mut cmd).expect("stable");
     }
     for o in held {
-        assert!(seq.holds.get(o).is_some(), "`{o}` is held while walking");
+        let held = runner.driver().holds().get(o).is_some();
+        assert!(held, "`{o}` is held while walking");
     }
-    (w, seq, events)
+    runner
 }
 
-/// The full tick mid-task, walking: HOMIE (its 50 Hz policy step amortised over the ticks), the
-/// wrists pressing under admittance control, the sequencer with its hold monitor and heading
-/// hold, physics. (Logging runs on its own thread.) `tasks/hold_walk.toml` 22 s in (one box
+/// The full tick mid-task, walking — one pass of the run loop: the sequencer with its hold
+/// monitor and heading hold, HOMIE (its 50 Hz policy step amortised over the ticks), the wrists
+/// pressing under admittance control, physics, the observers (no log: logging runs on its own
+/// thread). `tasks/hold_walk.toml` 22 s in (one box
 /// against the torso) and `tasks/four.toml` 23 s in (two boxes against the torso's sides, a
 /// bottle in each gripper).
 fn bench_task_tick(c: &mut Criterion) {
@@ -133,17 +130,11 @@ fn bench_task_tick(c: &mut Criterion) {
             &["box_l", "box_r", "bottle_l", "bottle_r"][..],
         ),
     ] {
-        let (mut w, mut seq, mut events) = mid_task(file, at, held);
-        let mut cmd = vec![0.0; w.sim.nu()];
+        let mut runner = mid_task(file, at, held);
         let mut g = c.benchmark_group(group);
         g.bench_function(
             "full tick mid-task (sequencer + policy + press + mj_step)",
-            |b| {
-                b.iter(|| {
-                    seq.update(&mut w, &mut events).expect("update");
-                    w.tick(black_box(&mut cmd)).expect("stable")
-                })
-            },
+            |b| b.iter(|| black_box(&mut runner).step(false, false).expect("step")),
         );
         g.finish();
     }

@@ -1,22 +1,8 @@
-//! The `wbhold` application: running tasks (the simulation loop, logging, summary).
-//! The command line lives in `main.rs`; everything it does is here so tests can call it.
-pub mod arm;
-pub mod criteria;
-pub mod exp_grasp;
-pub mod exp_hold;
-
+//! The `wbhold` application: the commands behind the CLI (`main.rs`) — the seed sweeps of
+//! `wbhold run --seeds`, `wbhold serve`, `wbhold ik` and the paper's experiments — kept in a
+//! library so tests can call them. Running a task is `wbhold-runtime`'s; what the robot does,
+//! `wbhold-behavior`'s.
 pub mod experiments;
-pub mod holds;
-pub mod ik_cmd;
-pub mod manip;
-pub mod primitive;
-pub mod report;
-pub mod run;
+pub mod ik;
 pub mod seeds;
-pub mod sequencer;
 pub mod serve;
-pub mod shard;
-pub mod summary;
-
-pub use run::{RunError, RunOptions, StopReason, World, run_task};
-pub use summary::Summary;

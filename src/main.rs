@@ -4,7 +4,7 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
-use wbhold::{RunOptions, run_task};
+use wbhold_runtime::{RunOptions, run_task};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -161,10 +161,10 @@ struct GraspPlaceArgs {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Range MIN,MAX of the bottle's start x (world, m).
-    #[arg(long, value_delimiter = ',', value_name = "MIN,MAX", default_values_t = wbhold::exp_grasp::POSE_X)]
+    #[arg(long, value_delimiter = ',', value_name = "MIN,MAX", default_values_t = wbhold::experiments::grasp_place::POSE_X)]
     pose_x: Vec<f64>,
     /// Range MIN,MAX of the bottle's start y (world, m).
-    #[arg(long, value_delimiter = ',', value_name = "MIN,MAX", default_values_t = wbhold::exp_grasp::POSE_Y)]
+    #[arg(long, value_delimiter = ',', value_name = "MIN,MAX", default_values_t = wbhold::experiments::grasp_place::POSE_Y)]
     pose_y: Vec<f64>,
     /// Worker threads (default: all cores).
     #[arg(long)]
@@ -236,7 +236,7 @@ struct ArmArgs {
     threads: Option<usize>,
 }
 
-fn arm_options(a: &ArmArgs) -> Result<wbhold::experiments::ArmExperiment> {
+fn arm_options(a: &ArmArgs) -> Result<wbhold::experiments::arm::ArmExperiment> {
     let variants = a
         .variants
         .iter()
@@ -245,7 +245,7 @@ fn arm_options(a: &ArmArgs) -> Result<wbhold::experiments::ArmExperiment> {
                 .with_context(|| format!("unknown variant `{v}`; allowed: full, no_vel_pid, pd"))
         })
         .collect::<Result<_>>()?;
-    let mut o = wbhold::experiments::ArmExperiment {
+    let mut o = wbhold::experiments::arm::ArmExperiment {
         variants,
         ..Default::default()
     };
@@ -259,20 +259,19 @@ fn arm_options(a: &ArmArgs) -> Result<wbhold::experiments::ArmExperiment> {
     Ok(o)
 }
 
-fn parse_strategies(names: &[String]) -> Result<Vec<wbhold::primitive::Strategy>> {
+fn parse_strategies(names: &[String]) -> Result<Vec<wbhold_task::Strategy>> {
     names
         .iter()
         .map(|s| {
-            wbhold::exp_grasp::parse_strategy(s)
+            wbhold::experiments::common::parse_strategy(s)
                 .with_context(|| format!("unknown strategy `{s}`; allowed: force, position"))
         })
         .collect()
 }
 
-fn parse_shard(s: Option<&str>) -> Result<Option<wbhold::shard::Shard>> {
-    s.map(wbhold::shard::Shard::parse)
-        .transpose()
-        .map_err(anyhow::Error::msg)
+fn parse_shard(s: Option<&str>) -> Result<Option<wbhold::experiments::shard::Shard>> {
+    Ok(s.map(wbhold::experiments::shard::Shard::parse)
+        .transpose()?)
 }
 
 /// `--threads`, or every core.
@@ -428,7 +427,7 @@ fn real_main() -> Result<bool> {
                 .with_context(|| format!("reading {}", task.display()))?;
             wbhold_task::check_schema(&src, &task)?;
             let assets = wbhold_sim::Assets::locate()?;
-            wbhold_sim::build(&assets, &parsed)
+            wbhold_sim::build(&assets, &parsed.scene())
                 .with_context(|| format!("composing the scene of {}", task.display()))?;
             println!(
                 "{}: ok — task `{}`, {} objects, {} props, {} steps, {:.1} s",
@@ -443,7 +442,7 @@ fn real_main() -> Result<bool> {
         }
         Command::Ik { task, targets, out } => {
             let parsed = wbhold_task::parse_task_file(&task)?;
-            let report = wbhold::ik_cmd::run_ik(&parsed, &targets, &out)
+            let report = wbhold::ik::run_ik(&parsed, &targets, &out)
                 .with_context(|| format!("solving the IK targets of {}", task.display()))?;
             print!("{}", report.render());
             println!("wrote {}", out.display());
@@ -473,7 +472,7 @@ fn real_main() -> Result<bool> {
             }
             let parsed = wbhold_task::parse_task_file(&task)?;
             let threads = threads_or_all(threads);
-            wbhold::experiments::velocity(&parsed, policy, upper, &loads, threads, &out)?;
+            wbhold::experiments::velocity::velocity(&parsed, policy, upper, &loads, threads, &out)?;
             print_report("velocity", &out);
             Ok(true)
         }
@@ -481,7 +480,7 @@ fn real_main() -> Result<bool> {
             which: Experiment::Reach(args),
         } => {
             let task = wbhold_task::parse_task_file(&args.task)?;
-            wbhold::experiments::reach(&task, &arm_options(&args)?, &args.out)?;
+            wbhold::experiments::arm::reach(&task, &arm_options(&args)?, &args.out)?;
             print_report("reach", &args.out);
             Ok(true)
         }
@@ -489,7 +488,7 @@ fn real_main() -> Result<bool> {
             which: Experiment::Circle(args),
         } => {
             let task = wbhold_task::parse_task_file(&args.task)?;
-            wbhold::experiments::circle(&task, &arm_options(&args)?, &args.out)?;
+            wbhold::experiments::arm::circle(&task, &arm_options(&args)?, &args.out)?;
             print_report("circle", &args.out);
             Ok(true)
         }
@@ -499,7 +498,7 @@ fn real_main() -> Result<bool> {
             let strategies = parse_strategies(&a.strategy)?;
             let shard = parse_shard(a.shard.as_deref())?;
             let task = wbhold_task::parse_task_file(&a.task)?;
-            let opts = wbhold::exp_grasp::GraspPlaceOptions {
+            let opts = wbhold::experiments::grasp_place::GraspPlaceOptions {
                 trials: a.trials,
                 weights_g: a.weights,
                 strategies,
@@ -510,7 +509,7 @@ fn real_main() -> Result<bool> {
                 shard,
             };
             let wall = std::time::Instant::now();
-            let res = wbhold::exp_grasp::grasp_place(&task, &opts, &a.out)?;
+            let res = wbhold::experiments::grasp_place::grasp_place(&task, &opts, &a.out)?;
             print_report("grasp-place", &a.out);
             println!(
                 "grasp-place: {} trials in {:.0} s wall",
@@ -527,14 +526,14 @@ fn real_main() -> Result<bool> {
                 .hold
                 .iter()
                 .map(|h| {
-                    wbhold::exp_hold::parse_hold(h).with_context(|| {
+                    wbhold::experiments::hold_walk::parse_hold(h).with_context(|| {
                         format!("unknown hold `{h}`; allowed: wrist_torso, under_arm")
                     })
                 })
                 .collect::<Result<_>>()?;
             let shard = parse_shard(a.shard.as_deref())?;
             let task = wbhold_task::parse_task_file(&a.task)?;
-            let opts = wbhold::exp_hold::HoldWalkOptions {
+            let opts = wbhold::experiments::hold_walk::HoldWalkOptions {
                 holds,
                 weights_g: a.weights,
                 strategies,
@@ -548,7 +547,7 @@ fn real_main() -> Result<bool> {
             };
             let wall = std::time::Instant::now();
             let name = a.task.display().to_string();
-            let res = wbhold::exp_hold::hold_walk(&task, &name, &opts, &a.out)?;
+            let res = wbhold::experiments::hold_walk::hold_walk(&task, &name, &opts, &a.out)?;
             print_report("hold-walk", &a.out);
             println!(
                 "hold-walk: {} trials in {:.0} s wall",
@@ -571,20 +570,28 @@ fn real_main() -> Result<bool> {
                         .and_then(|e| e.as_str())
                         .map(String::from)
                 });
-            if kind.as_deref() == Some(wbhold::exp_hold::EXPERIMENT) {
-                wbhold::exp_hold::merge(&dirs, &out)?;
+            if kind.as_deref() == Some(wbhold::experiments::hold_walk::EXPERIMENT) {
+                wbhold::experiments::hold_walk::merge(&dirs, &out)?;
             } else {
-                wbhold::exp_grasp::merge(&dirs, &out)?;
+                wbhold::experiments::grasp_place::merge(&dirs, &out)?;
             }
             print_report("merge", &out);
             Ok(true)
         }
         Command::Scene { task, out } => {
             let parsed = wbhold_task::parse_task_file(&task)?;
-            wbhold::run::export_scene(&parsed, &out)
+            export_scene(&parsed, &out)
                 .with_context(|| format!("exporting the scene of {}", task.display()))?;
             println!("wrote {}", out.display());
             Ok(true)
         }
     }
+}
+
+/// Writes a task's composed scene as MJCF.
+fn export_scene(task: &wbhold_task::TaskFile, out: &std::path::Path) -> Result<()> {
+    let assets = wbhold_sim::Assets::locate()?;
+    let mut spec = wbhold_sim::scene::compose(&assets, &task.scene())?;
+    wbhold_sim::scene::save_xml(&mut spec, out)?;
+    Ok(())
 }

@@ -1,11 +1,12 @@
 //! `wbhold run TASK --seeds A..B`: the task under randomized object poses, masses and friction
 //! ([`wbhold_task::TaskFile::randomized`]), one run per seed in parallel, and the success rate.
-use crate::run::{RunError, RunOptions, run_task};
-use crate::shard::run_jobs;
+use crate::experiments::ExperimentError;
+use crate::experiments::shard::run_jobs;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
+use wbhold_runtime::{RunError, RunOptions, run_task};
 use wbhold_task::TaskFile;
 
 /// Parses `A..B` (inclusive) or a comma-separated list of seeds.
@@ -91,8 +92,8 @@ pub fn run_seeds(
     threads: usize,
     dir: &Path,
     stop: Arc<AtomicBool>,
-) -> Result<SeedReport, RunError> {
-    std::fs::create_dir_all(dir).map_err(|e| RunError::Io(format!("{}: {e}", dir.display())))?;
+) -> Result<SeedReport, ExperimentError> {
+    std::fs::create_dir_all(dir).map_err(ExperimentError::io(dir))?;
     let runs = run_jobs(
         seeds,
         threads,
@@ -140,8 +141,7 @@ pub fn run_seeds(
             )
         },
         |seed| format!("seed {seed}"),
-    )
-    .map_err(RunError::Io)?;
+    )?;
     let successes = runs.iter().filter(|r| r.success).count();
     Ok(SeedReport {
         task: task.task.name.clone(),
@@ -165,7 +165,7 @@ pub fn default_dir(task: &str) -> PathBuf {
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs())
         .unwrap_or(0);
-    PathBuf::from("runs").join(format!("{task}-seeds-{}", crate::run::utc_stamp(secs)))
+    PathBuf::from("runs").join(format!("{task}-seeds-{}", wbhold_runtime::utc_stamp(secs)))
 }
 
 #[cfg(test)]

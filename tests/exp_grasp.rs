@@ -3,9 +3,9 @@
 mod common;
 use std::path::PathBuf;
 use std::sync::OnceLock;
-use wbhold::exp_grasp::{GraspPlaceOptions, GraspPlaceResults, grasp_place, merge};
-use wbhold::primitive::Strategy;
-use wbhold::shard::Shard;
+use wbhold::experiments::grasp_place::{GraspPlaceOptions, GraspPlaceResults, grasp_place, merge};
+use wbhold::experiments::shard::Shard;
+use wbhold_task::Strategy;
 
 /// 2 trials × 500 g × force: run whole (2 threads) and as 2 shards (1 thread each), merged.
 struct Sweep {

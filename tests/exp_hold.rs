@@ -2,9 +2,9 @@
 //! strategies, Fig. 7's data, sharding + merging (physics; run in release).
 mod common;
 use std::sync::OnceLock;
-use wbhold::exp_hold::{HoldWalkOptions, HoldWalkResults, hold_walk, merge};
-use wbhold::primitive::Strategy;
-use wbhold::shard::Shard;
+use wbhold::experiments::hold_walk::{HoldWalkOptions, HoldWalkResults, hold_walk, merge};
+use wbhold::experiments::shard::Shard;
+use wbhold_task::Strategy;
 
 /// The distance cap of the short sweep (m).
 const CAP: f64 = 3.0;
@@ -55,7 +55,7 @@ fn sweep() -> &'static Sweep {
     })
 }
 
-fn row<'a>(res: &'a HoldWalkResults, strategy: &str) -> &'a wbhold::exp_hold::Row {
+fn row<'a>(res: &'a HoldWalkResults, strategy: &str) -> &'a wbhold::experiments::hold_walk::Row {
     res.rows
         .iter()
         .find(|r| r.strategy == strategy)

@@ -1,6 +1,6 @@
 //! The upper-body experiments end to end (reduced where they are long).
 mod common;
-use wbhold::experiments::{ArmExperiment, circle, reach};
+use wbhold::experiments::arm::{ArmExperiment, circle, reach};
 use wbhold_control::Variant;
 
 #[test]

@@ -1,8 +1,8 @@
 //! `tasks/four.toml` (paper Fig. 8a): four objects held at once, carried 2 m and dropped into a
 //! bin (physics; run in release).
 mod common;
-use wbhold::holds::HoldKind;
-use wbhold::sequencer::SeqState;
+use wbhold_behavior::HoldKind;
+use wbhold_behavior::SeqState;
 
 const OBJECTS: [&str; 4] = ["box_l", "box_r", "bottle_l", "bottle_r"];
 
@@ -34,8 +34,8 @@ fn all_four_holds_persist_through_the_walk() {
         .expect("a walk");
     task.steps.truncate(walk + 2);
     let (state, seq, world, events) = common::run_steps(&task, 60.0);
-    assert_eq!(state, SeqState::Finished, "{:?}", seq.results);
-    let p = world.sim.xpos(world.pelvis);
+    assert_eq!(state, SeqState::Finished, "{:?}", seq.results());
+    let p = world.sim().xpos(world.pelvis());
     assert!(p[0] > 1.9, "pelvis {p:?}");
     // Carried: beside the robot, up at the torso, and no helper holds any of them any more.
     let held: Vec<_> = OBJECTS

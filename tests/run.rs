@@ -3,7 +3,7 @@ mod common;
 use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
-use wbhold::{RunOptions, run_task};
+use wbhold_runtime::{RunOptions, run_task};
 
 fn opts(name: &str, duration: Option<f64>) -> (RunOptions, std::path::PathBuf) {
     let dir = common::scratch(name);

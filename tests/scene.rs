@@ -1,12 +1,12 @@
 //! The composed scene: names, actuator model, touch sensors, MJCF export.
 mod common;
-use wbhold::World;
 use wbhold_control::{G1_LEG_JOINTS, G1_UPPER_JOINTS};
+use wbhold_robot::Robot;
 
 #[test]
 fn composed_scene_has_every_named_element() {
     let task = common::load_task("stand.toml");
-    let sim = wbhold_sim::build(&common::assets(), &task).expect("scene builds");
+    let sim = wbhold_sim::build(&common::assets(), &task.scene()).expect("scene builds");
     let joints = sim.scalar_joint_names();
     for j in G1_LEG_JOINTS.iter().chain(G1_UPPER_JOINTS.iter()) {
         assert!(joints.iter().any(|n| n == j), "joint {j} missing");
@@ -49,7 +49,7 @@ fn composed_scene_has_every_named_element() {
 #[test]
 fn pinch_sites_sit_between_the_gripper_pads() {
     let task = common::load_task("stand.toml");
-    let sim = wbhold_sim::build(&common::assets(), &task).expect("scene builds");
+    let sim = wbhold_sim::build(&common::assets(), &task.scene()).expect("scene builds");
     for side in ["left", "right"] {
         let p = sim.site_xpos(sim.site_id(&format!("{side}_pinch")).unwrap());
         let wrist = sim.xpos(sim.body_id(&format!("{side}_wrist_yaw_link")).unwrap());
@@ -95,54 +95,54 @@ duration = 5.0
 /// torso, right torso) over the last half.
 fn torso_touch(with_box: bool, secs: f64) -> (f64, f64) {
     let task = wbhold_task::parse_task_str(TOUCH_TASK, std::path::Path::new("touch.toml")).unwrap();
-    let mut world = World::new(&common::assets(), &task).expect("world");
-    let block = world.sim.body_id("block").unwrap();
-    let free = world.sim.free_joint_qpos("block_free").unwrap();
-    let left = world.sim.sensor("touch_torso_left").unwrap().adr;
-    let right = world.sim.sensor("touch_torso_right").unwrap().adr;
+    let mut world = Robot::new(&common::assets(), &task).expect("world");
+    let block = world.sim().body_id("block").unwrap();
+    let free = world.sim().free_joint_qpos("block_free").unwrap();
+    let left = world.sim().sensor("touch_torso_left").unwrap().adr;
+    let right = world.sim().sensor("touch_torso_right").unwrap().adr;
     // Open the left arm sideways so the box fits between arm and torso.
     let roll = world
-        .control
-        .upper
+        .upper()
         .group
         .index_of("left_shoulder_roll_joint")
         .unwrap();
-    world.control.upper.target[roll] = 1.0;
-    let mut cmd = vec![0.0; world.sim.nu()];
+    world.upper_mut().set_reference(roll, 1.0, 0.0, 0.0);
     for _ in 0..1000 {
-        world.tick(&mut cmd).unwrap();
+        world.tick().unwrap();
     }
-    let torso = world.sim.body_id("torso_link").unwrap();
-    let tq = world.sim.xquat(torso);
-    let tp = world.sim.xpos(torso);
+    let torso = world.sim().body_id("torso_link").unwrap();
+    let tq = world.sim().xquat(torso);
+    let tp = world.sim().xpos(torso);
     if with_box {
         // Start 2 cm outside the torso's side (half width ≈ 0.11 m) at chest height; a 10 N
         // push toward the torso (weight carried) brings it into contact.
         let at = wbhold_sim::scene::quat_rotate(tq, [0.0, 0.11 + 0.04 + 0.02, 0.08]);
-        let q = world.sim.qpos_mut();
+        let q = world.sim_mut().qpos_mut();
         for k in 0..3 {
             q[free + k] = tp[k] + at[k];
         }
         q[free + 3..free + 7].copy_from_slice(&tq);
         let push = wbhold_sim::scene::quat_rotate(tq, [0.0, -10.0, 0.0]);
-        world
-            .sim
-            .set_external_wrench(block, [push[0], push[1], push[2] + 0.3 * 9.81], [0.0; 3]);
+        world.sim_mut().set_external_wrench(
+            block,
+            [push[0], push[1], push[2] + 0.3 * 9.81],
+            [0.0; 3],
+        );
     }
     let n = (secs / 0.001) as usize;
     let (mut sl, mut sr, mut k) = (0.0, 0.0, 0);
     for i in 0..n {
-        world.tick(&mut cmd).unwrap();
+        world.tick().unwrap();
         if i >= n / 2 {
-            let s = world.sim.sensordata();
+            let s = world.sim().sensordata();
             sl += s[left];
             sr += s[right];
             k += 1;
         }
     }
     if with_box {
-        for c in world.sim.contacts() {
-            let names: Vec<String> = c.geoms.iter().map(|&g| world.sim.geom_name(g)).collect();
+        for c in world.sim().contacts() {
+            let names: Vec<String> = c.geoms.iter().map(|&g| world.sim().geom_name(g)).collect();
             if names.iter().any(|n| n.contains("block")) {
                 eprintln!(
                     "contact {names:?} at {:?} force {:.2}",
@@ -178,7 +178,7 @@ fn exported_mjcf_loads_in_mujoco_python_unchanged() {
         String::from_utf8_lossy(&out.stderr)
     );
     let task = common::load_task("stand.toml");
-    let sim = wbhold_sim::build(&common::assets(), &task).unwrap();
+    let sim = wbhold_sim::build(&common::assets(), &task.scene()).unwrap();
     let script = "import mujoco,sys; m=mujoco.MjModel.from_xml_path(sys.argv[1]); \
         print(mujoco.mj_versionString(), m.nq, m.nv, m.nu, m.nsensor, m.nsite, m.opt.timestep)";
     let py = std::process::Command::new(common::venv_python())

@@ -2,9 +2,9 @@
 //! hold): three objects held at once, carried 2 m to a table and set down one by one (physics;
 //! run in release).
 mod common;
-use wbhold::holds::HoldKind;
-use wbhold::manip::ArmFrame;
-use wbhold::sequencer::SeqState;
+use wbhold_behavior::HoldKind;
+use wbhold_behavior::SeqState;
+use wbhold_robot::ArmFrame;
 
 /// The index of the first step of `kind` on `object`.
 fn step_on(task: &wbhold_task::TaskFile, kind: &str, object: &str) -> usize {
@@ -42,8 +42,8 @@ fn the_side_box_and_the_right_bottle_stay_held_while_the_left_bottle_is_placed()
     let place = step_on(&task, "gripper_place", "bottle_l");
     task.steps.truncate(place + 1);
     let (state, seq, world, events) = common::run_steps(&task, 60.0);
-    assert_eq!(state, SeqState::Finished, "{:?}", seq.results);
-    let p = world.sim.xpos(world.pelvis);
+    assert_eq!(state, SeqState::Finished, "{:?}", seq.results());
+    let p = world.sim().xpos(world.pelvis());
     assert!(p[0] > 1.9, "pelvis {p:?}");
     common::assert_carried(
         &seq,
@@ -53,7 +53,7 @@ fn the_side_box_and_the_right_bottle_stay_held_while_the_left_bottle_is_placed()
             ("bottle_r", HoldKind::Gripper),
         ],
     );
-    assert!(seq.holds.get("bottle_l").is_none());
+    assert!(seq.holds().get("bottle_l").is_none());
     assert!(!events.iter().any(|e| e.name == "hold_broken"));
 }
 
@@ -67,27 +67,31 @@ fn letting_go_of_the_side_box_leaves_the_arm_that_still_grips_in_place() {
         let mut t = task.clone();
         t.steps.truncate(steps);
         let (state, seq, world, _) = common::run_steps(&t, 60.0);
-        assert_eq!(state, SeqState::Finished, "{:?}", seq.results);
-        let w = world.sim.site_xpos(world.zone_site(1, ArmFrame::Wrist));
-        let p = world.sim.xpos(world.pelvis);
+        assert_eq!(state, SeqState::Finished, "{:?}", seq.results());
+        let w = world
+            .sim()
+            .site_xpos(world.zone_site(wbhold_sim::Side::Right, ArmFrame::Wrist));
+        let p = world.sim().xpos(world.pelvis());
         ([w[0] - p[0], w[1] - p[1], w[2] - p[2]], seq, world)
     };
     let (before, _, _) = wrist_from_pelvis(release);
     let (after, seq, world) = wrist_from_pelvis(release + 1);
     // The wrist backed off the torso (4 cm) and stayed: home would swing the gripped bottle
     // round, across the box just set down.
-    let moved = (0..3)
-        .map(|k| (after[k] - before[k]).powi(2))
-        .sum::<f64>()
-        .sqrt();
+    let moved = wbhold_kin::frames::distance(after, before);
     assert!(
         moved < 0.08,
         "the wrist moved {moved:.3} m: {before:?} → {after:?}"
     );
-    assert!(seq.holds.get("box_r").is_none());
-    let h = seq.holds.get("bottle_r").expect("the bottle still gripped");
+    assert!(seq.holds().get("box_r").is_none());
+    let h = seq
+        .holds()
+        .get("bottle_r")
+        .expect("the bottle still gripped");
     assert_eq!(h.kind, HoldKind::Gripper);
     // The box dropped onto the table top (0.72 m) and lies there.
-    let b = world.sim.xpos(world.object_body("box_r").expect("box_r"));
+    let b = world
+        .sim()
+        .xpos(world.object("box_r").map(|o| o.body).expect("box_r"));
     assert!((0.74..0.76).contains(&b[2]) && b[0] > 2.14, "box at {b:?}");
 }

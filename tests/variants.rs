@@ -3,10 +3,12 @@
 //! HOMIE walks it on its leg joints. Physics: run in release.
 mod common;
 use std::path::Path;
-use wbhold::World;
-use wbhold::primitive::{GraspParams, Primitive, Progress, Strategy, gripper_grasp};
-use wbhold_sim::variant::Robot;
-use wbhold_task::TaskFile;
+use wbhold_behavior::steps::grasp::{GraspParams, gripper_grasp};
+use wbhold_behavior::{StageMachine, Status};
+use wbhold_robot::Robot;
+use wbhold_sim::Side;
+use wbhold_sim::variant::Robot as Variant;
+use wbhold_task::{Strategy, TaskFile};
 
 /// Every body with every end-effector, plus mixed hands.
 const VARIANTS: [(&str, &str, &str); 7] = [
@@ -69,9 +71,12 @@ fn every_variant_composes_with_its_named_elements_and_its_mjcf_loads_in_mujoco()
     let mut files = Vec::new();
     for v in VARIANTS {
         let task = scene(v.0, v.1, v.2, 0);
-        let sim = wbhold_sim::build(&assets, &task).expect("composes");
+        let sim = wbhold_sim::build(&assets, &task.scene()).expect("composes");
         let robot = *sim.robot();
-        assert_eq!(robot, Robot::of(&task.robot));
+        assert_eq!(
+            robot,
+            Variant::of(task.robot.body, task.robot.end_effectors)
+        );
         // 29 body motors (the 23-DoF keeps its 6 placeholders' motors) + each hand's actuators.
         let hand_actuators: usize = robot.hands.iter().map(|h| h.actuators.len()).sum();
         assert_eq!(sim.nu(), 29 + hand_actuators, "{}", name(v));
@@ -97,7 +102,7 @@ fn every_variant_composes_with_its_named_elements_and_its_mjcf_loads_in_mujoco()
             .copied()
             .filter(|j| sim.is_placeholder_joint(j).expect("joint exists"))
             .collect();
-        let lacks = task.robot.body.missing_joints();
+        let lacks = wbhold_task::missing_joints(task.robot.body);
         assert_eq!(
             placeholders.len(),
             if lacks.is_empty() { 0 } else { 6 },
@@ -117,7 +122,7 @@ fn every_variant_composes_with_its_named_elements_and_its_mjcf_loads_in_mujoco()
         assert_eq!(rubber, bare, "{}: {rubber} rubber-hand meshes", name(v));
 
         let xml = dir.join(format!("{}.xml", name(v)));
-        let mut spec = wbhold_sim::scene::compose(&assets, &task).unwrap();
+        let mut spec = wbhold_sim::scene::compose(&assets, &task.scene()).unwrap();
         wbhold_sim::scene::save_xml(&mut spec, &xml).expect("exports");
         expected.push(format!("{} {} {}", sim.nq(), sim.nu(), sensors.len()));
         files.push(xml.to_string_lossy().into_owned());
@@ -146,30 +151,34 @@ fn every_variant_composes_with_its_named_elements_and_its_mjcf_loads_in_mujoco()
 fn every_variant_stands_and_its_placeholders_get_no_torque() {
     for v in VARIANTS {
         let task = scene(v.0, v.1, v.2, 0);
-        let mut world = World::new(&common::assets(), &task).unwrap();
+        let mut world = Robot::new(&common::assets(), &task).unwrap();
         let placeholders: Vec<_> = world
-            .control
-            .upper
+            .upper()
             .group
             .joints
             .iter()
             .filter(|j| j.placeholder)
             .cloned()
             .collect();
-        let pelvis = world.sim.body_id("pelvis").unwrap();
-        let mut p0 = world.sim.xpos(pelvis);
-        let mut cmd = vec![0.0; world.sim.nu()];
+        let pelvis = world.sim().body_id("pelvis").unwrap();
+        let mut p0 = world.sim().xpos(pelvis);
         for i in 0..3000 {
             // Drift is measured from the settled stance, after 1 s (as the run summary does).
             if i == 1000 {
-                p0 = world.sim.xpos(pelvis);
+                p0 = world.sim().xpos(pelvis);
             }
-            world.tick(&mut cmd).unwrap();
+            world.tick().unwrap();
             for j in &placeholders {
-                assert_eq!(cmd[j.actuator], 0.0, "{}: {}", name(v), j.name);
+                assert_eq!(
+                    world.sim().ctrl()[j.actuator],
+                    0.0,
+                    "{}: {}",
+                    name(v),
+                    j.name
+                );
             }
         }
-        let p = world.sim.xpos(pelvis);
+        let p = world.sim().xpos(pelvis);
         let drift = (p[0] - p0[0]).hypot(p[1] - p0[1]);
         eprintln!(
             "{}: pelvis z {:.3}, drift {:.1} mm",
@@ -180,7 +189,7 @@ fn every_variant_stands_and_its_placeholders_get_no_torque() {
         assert!(p[2] > 0.7, "{}: fell (pelvis z {:.3})", name(v), p[2]);
         assert!(drift < 0.01, "{}: drifted {drift:.3} m", name(v));
         for j in &placeholders {
-            assert_eq!(world.sim.qpos()[j.qpos], 0.0, "{}", j.name);
+            assert_eq!(world.sim().qpos()[j.qpos], 0.0, "{}", j.name);
         }
     }
 }
@@ -196,28 +205,28 @@ fn every_hand_grasps_and_lifts_a_nominal_bottle() {
         .chain([(VARIANTS[6], 1)]);
     for (v, side) in cases {
         let task = scene(v.0, v.1, v.2, side);
-        let mut world = World::new(&common::assets(), &task).unwrap();
-        let mut cmd = vec![0.0; world.sim.nu()];
+        let mut world = Robot::new(&common::assets(), &task).unwrap();
         for _ in 0..500 {
-            world.tick(&mut cmd).unwrap();
+            world.tick().unwrap();
         }
-        let bottle = world.sim.body_id("bottle").unwrap();
-        let z0 = world.sim.xpos(bottle)[2];
+        let bottle = world.sim().body_id("bottle").unwrap();
+        let z0 = world.sim().xpos(bottle)[2];
+        let arm = Side::of_index(side);
         let stages = gripper_grasp(
             &mut world,
-            &GraspParams::new("bottle", side, Strategy::Force),
+            &GraspParams::new("bottle", arm, Strategy::Force),
         )
         .unwrap_or_else(|e| panic!("{} side {side}: {e}", name(v)));
-        let mut prim = Primitive::new("grasp", stages);
-        let r = common::drive(&mut world, &mut prim, 15.0);
-        let lift = world.sim.xpos(bottle)[2] - z0;
-        let grip = world.control.grippers.min_pad_force(&world.sim, side);
+        let mut grasp = StageMachine::new(stages);
+        let r = common::drive(&mut world, &mut grasp, 15.0);
+        let lift = world.sim().xpos(bottle)[2] - z0;
+        let grip = world.min_pad_force(arm);
         eprintln!(
             "{} side {side}: {r:?}, lifted {:.1} mm, weaker grasp side {grip:.1} N",
             name(v),
             lift * 1e3
         );
-        assert_eq!(r, Progress::Done, "{} side {side}", name(v));
+        assert_eq!(r, Status::Done, "{} side {side}", name(v));
         assert!(lift > 0.04, "{}: lifted only {lift:.3} m", name(v));
         assert!(grip > 0.5, "{}: grasp sides at {grip:.2} N", name(v));
     }
@@ -244,8 +253,8 @@ duration = 1.0
 "#;
     let task = wbhold_task::parse_task_str(src, Path::new("walk23.toml")).unwrap();
     let (state, _, world, events) = common::run_steps(&task, 15.0);
-    assert_eq!(state, wbhold::sequencer::SeqState::Finished, "{events:#?}");
-    let p = world.sim.xpos(world.sim.body_id("pelvis").unwrap());
+    assert_eq!(state, wbhold_behavior::SeqState::Finished, "{events:#?}");
+    let p = world.sim().xpos(world.sim().body_id("pelvis").unwrap());
     assert!(p[0] > 1.9 && p[2] > 0.7, "pelvis at {p:?}");
     // HOMIE's action joints are the 12 legs, all real joints of this body; the arm joints it
     // observes and this body lacks are placeholders, which stayed at 0.
@@ -257,17 +266,17 @@ duration = 1.0
             wbhold_sim::g1::G1_LEG_JOINTS.contains(&j.as_str()),
             "{j} is not a leg joint"
         );
-        assert!(!world.sim.is_placeholder_joint(j).unwrap(), "{j}");
+        assert!(!world.sim().is_placeholder_joint(j).unwrap(), "{j}");
     }
     let observed_placeholders: Vec<_> = manifest
         .joints
         .iter()
-        .filter(|j| world.sim.is_placeholder_joint(&j.name).unwrap())
+        .filter(|j| world.sim().is_placeholder_joint(&j.name).unwrap())
         .collect();
     assert_eq!(observed_placeholders.len(), 4, "the wrist pitch/yaw joints");
     for j in observed_placeholders {
-        let q = world.sim.joint(&j.name).unwrap();
-        assert_eq!(world.sim.qpos()[q.qpos], j.default, "{}", j.name);
+        let q = world.sim().joint(&j.name).unwrap();
+        assert_eq!(world.sim().qpos()[q.qpos], j.default, "{}", j.name);
     }
 }
 
@@ -278,14 +287,14 @@ duration = 1.0
 fn allegro_pinches_in_free_air_and_opens_again() {
     use wbhold_control::{GripMode, Synergy};
     let task = scene("g1_29dof", "allegro", "allegro", 0);
-    let mut world = World::new(&common::assets(), &task).unwrap();
-    let hand = world.control.grippers.hand(0);
+    let mut world = Robot::new(&common::assets(), &task).unwrap();
+    let hand = world.grippers().hand(Side::Left);
     // The fingertip's collision geom (the tip bodies' origins sit at the distal joints).
-    let tip = |w: &World, b: &str| {
-        let body = w.sim.body_id(&hand.name("left", b)).unwrap();
-        w.sim.geom_xpos(w.sim.collision_geoms(body)[0])
+    let tip = |w: &Robot, b: &str| {
+        let body = w.sim().body_id(&hand.name("left", b)).unwrap();
+        w.sim().geom_xpos(w.sim().collision_geoms(body)[0])
     };
-    let gap = |w: &World| {
+    let gap = |w: &Robot| {
         let (a, b) = (tip(w, "th_tip"), tip(w, "ff_tip"));
         ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
     };
@@ -294,32 +303,31 @@ fn allegro_pinches_in_free_air_and_opens_again() {
         .iter()
         .map(|a| {
             world
-                .sim
+                .sim()
                 .joint(&hand.name("left", &a.replace('a', "j")))
                 .unwrap()
         })
         .collect();
-    let worst_off = |w: &World, posture: &[f64]| {
+    let worst_off = |w: &Robot, posture: &[f64]| {
         joints
             .iter()
             .zip(posture)
-            .map(|(j, q)| (w.sim.qpos()[j.qpos] - q).abs())
+            .map(|(j, q)| (w.sim().qpos()[j.qpos] - q).abs())
             .fold(0.0, f64::max)
     };
-    let mut cmd = vec![0.0; world.sim.nu()];
-    let mut run = |w: &mut World, ticks: usize| {
+    let run = |w: &mut Robot, ticks: usize| {
         for _ in 0..ticks {
-            w.tick(&mut cmd).unwrap();
+            w.tick().unwrap();
         }
     };
     run(&mut world, 500);
     let open_gap = gap(&world);
-    world.control.grippers.synergy[0] = Synergy::Pinch;
-    world.control.grippers.mode[0] = GripMode::Position(1.0);
+    world.grippers_mut().set_synergy(Side::Left, Synergy::Pinch);
+    world.grip(Side::Left, GripMode::Position(1.0), None);
     run(&mut world, 1500);
     let pinch_gap = gap(&world);
     let pinch_off = worst_off(&world, hand.pinch_posture);
-    world.control.grippers.mode[0] = GripMode::Position(0.0);
+    world.grip(Side::Left, GripMode::Position(0.0), None);
     run(&mut world, 1500);
     let open_off = worst_off(&world, hand.open);
     eprintln!(

@@ -2,7 +2,7 @@
 mod common;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
-use wbhold::{RunOptions, run_task};
+use wbhold_runtime::{RunOptions, run_task};
 
 #[test]
 fn homie_walks_five_metres_and_hands_back_to_the_standing_controller() {
@@ -41,7 +41,7 @@ fn homie_walks_five_metres_and_hands_back_to_the_standing_controller() {
 fn velocity_experiment_tracks_one_metre_per_second_unloaded() {
     let task = common::load_task("stand.toml");
     let out = common::scratch("exp_velocity");
-    let rows = wbhold::experiments::velocity(
+    let rows = wbhold::experiments::velocity::velocity(
         &task,
         wbhold_task::PolicyName::Homie,
         wbhold_control::Variant::Full,

@@ -66,24 +66,23 @@ pub fn validate_mcap_py(path: &Path) -> serde_json::Value {
     serde_json::from_str(last).expect("validator prints JSON")
 }
 
-/// Drives a primitive tick by tick until it ends (or `max_s` simulated seconds pass).
+/// Drives a stage machine tick by tick until it ends (or `max_s` simulated seconds pass).
 pub fn drive(
-    world: &mut wbhold::World,
-    prim: &mut wbhold::primitive::Primitive,
+    robot: &mut wbhold_robot::Robot,
+    machine: &mut wbhold_behavior::StageMachine,
     max_s: f64,
-) -> wbhold::primitive::Progress {
-    use wbhold::primitive::Progress;
-    let mut cmd = vec![0.0; world.sim.nu()];
-    let end = world.sim.time() + max_s;
+) -> wbhold_behavior::Status {
+    use wbhold_behavior::{Failure, FailureKind, Status};
+    let end = robot.time() + max_s;
     loop {
-        let p = prim.update(world);
-        if p != Progress::Running {
+        let p = machine.update(robot);
+        if p != Status::Running {
             return p;
         }
-        if world.sim.time() > end {
-            return Progress::Failed("test timeout".into());
+        if robot.time() > end {
+            return Status::Failed(Failure::new(FailureKind::Timeout, "test timeout"));
         }
-        world.tick(&mut cmd).expect("tick");
+        robot.tick().expect("tick");
     }
 }
 
@@ -136,18 +135,18 @@ pub fn run_carry_task(
 /// Asserts that each named object is held, in the named kind of hold, and carried: within
 /// 0.4 m of the pelvis (horizontally) and above 0.8 m.
 pub fn assert_carried(
-    seq: &wbhold::sequencer::Sequencer,
-    world: &wbhold::World,
-    held: &[(&str, wbhold::holds::HoldKind)],
+    seq: &wbhold_behavior::Sequencer,
+    robot: &wbhold_robot::Robot,
+    held: &[(&str, wbhold_behavior::HoldKind)],
 ) {
-    let p = world.sim.xpos(world.pelvis);
+    let p = robot.sim().xpos(robot.pelvis());
     for (name, kind) in held {
         let h = seq
-            .holds
+            .holds()
             .get(name)
             .unwrap_or_else(|| panic!("`{name}` held"));
         assert_eq!(h.kind, *kind, "{name}");
-        let o = world.sim.xpos(h.body);
+        let o = robot.sim().xpos(h.body);
         assert!(
             (o[0] - p[0]).hypot(o[1] - p[1]) < 0.4 && o[2] > 0.8,
             "{name} at {o:?}, pelvis {p:?}"
@@ -164,41 +163,38 @@ pub fn numbers(v: &serde_json::Value) -> Vec<f64> {
         .collect()
 }
 
-/// Runs a task's steps with the sequencer (no log) until they end or `cap_s` simulated seconds.
-pub fn run_steps(
-    task: &wbhold_task::TaskFile,
-    cap_s: f64,
-) -> (
-    wbhold::sequencer::SeqState,
-    wbhold::sequencer::Sequencer,
-    wbhold::World,
+/// What a test run of a task's steps ends with: the sequencer's last state, the sequencer, the
+/// robot and every event.
+pub type StepsRun = (
+    wbhold_behavior::SeqState,
+    wbhold_behavior::Sequencer,
+    wbhold_robot::Robot,
     Vec<wbhold_log::Event>,
-) {
-    use wbhold::sequencer::{SeqState, Sequencer};
-    let mut world = wbhold::World::new(&assets(), task).unwrap();
-    let mut seq = Sequencer::new(&task.steps);
-    let mut events = Vec::new();
-    let mut cmd = vec![0.0; world.sim.nu()];
+);
+
+/// Runs a task's steps with the sequencer on the run loop (no log) until they end or `cap_s`
+/// simulated seconds pass.
+pub fn run_steps(task: &wbhold_task::TaskFile, cap_s: f64) -> StepsRun {
+    use wbhold_behavior::{SeqState, Sequencer};
+    use wbhold_runtime::{Runner, StopReason};
+    let robot = wbhold_robot::Robot::new(&assets(), task).unwrap();
+    let mut runner = Runner::new(robot, Sequencer::new(&task.steps)).recording_events();
     let state = loop {
-        let state = seq.update(&mut world, &mut events).unwrap();
-        if state != SeqState::Running || world.sim.time() > cap_s {
-            break state;
+        if runner.robot().time() > cap_s {
+            break SeqState::Running;
         }
-        world.tick(&mut cmd).unwrap();
+        match runner.step(false, false).unwrap() {
+            None => {}
+            Some(StopReason::Completed) => break SeqState::Finished,
+            Some(_) => break SeqState::Failed,
+        }
     };
-    (state, seq, world, events)
+    let end = runner.finish(&StopReason::Completed, Ok(())).unwrap();
+    (state, end.driver, end.robot, end.events)
 }
 
 /// Parses a task from TOML text and runs its steps as [`run_steps`] does.
-pub fn run_src(
-    src: &str,
-    cap_s: f64,
-) -> (
-    wbhold::sequencer::SeqState,
-    wbhold::sequencer::Sequencer,
-    wbhold::World,
-    Vec<wbhold_log::Event>,
-) {
+pub fn run_src(src: &str, cap_s: f64) -> StepsRun {
     let task = wbhold_task::parse_task_str(src, Path::new("test.toml")).expect("the task parses");
     run_steps(&task, cap_s)
 }

@@ -6,11 +6,8 @@
 //! actuator's own force range, so "closed" in position mode means squeezing at that limit. The
 //! Allegro's 16 position actuators go from the open posture to the power or pinch posture.
 use crate::ControlError;
-use wbhold_sim::Sim;
 use wbhold_sim::variant::{HandDesc, touch_sensor};
-
-/// Left = 0, right = 1.
-pub const SIDES: [&str; 2] = ["left", "right"];
+use wbhold_sim::{Side, Sim};
 
 /// What one gripper is asked to do.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -107,14 +104,14 @@ impl Hand {
 #[derive(Debug, Clone)]
 pub struct Grippers {
     hands: [Hand; 2],
-    pub mode: [GripMode; 2],
-    pub synergy: [Synergy; 2],
+    mode: [GripMode; 2],
+    synergy: [Synergy; 2],
     /// The closure command being sent, per side, in [0, 1].
-    pub closure: [f64; 2],
+    closure: [f64; 2],
     /// Closure rate limit (1/s): 0 → 1 in `1/rate` seconds.
-    pub rate: f64,
+    rate: f64,
     /// Force mode: closure per newton-second of force error.
-    pub force_ki: f64,
+    force_ki: f64,
     dt: f64,
 }
 
@@ -123,8 +120,8 @@ impl Grippers {
         let robot = sim.robot();
         Ok(Grippers {
             hands: [
-                Hand::new(sim, SIDES[0], robot.hands[0])?,
-                Hand::new(sim, SIDES[1], robot.hands[1])?,
+                Hand::new(sim, Side::Left.as_str(), robot.hands[0])?,
+                Hand::new(sim, Side::Right.as_str(), robot.hands[1])?,
             ],
             mode: [GripMode::Position(0.0); 2],
             synergy: [Synergy::Power; 2],
@@ -136,33 +133,66 @@ impl Grippers {
     }
 
     /// The hand on a side.
-    pub fn hand(&self, side: usize) -> &'static HandDesc {
-        self.hands[side.min(1)].desc
+    pub fn hand(&self, side: Side) -> &'static HandDesc {
+        self.hands[side.index()].desc
+    }
+
+    /// The hand's actuators (model ids): what this controller writes for that side.
+    pub fn actuators(&self, side: Side) -> &[usize] {
+        let h = &self.hands[side.index()];
+        &h.actuators[..h.desc.actuators.len()]
+    }
+
+    /// What a hand is asked to do now.
+    pub fn mode(&self, side: Side) -> GripMode {
+        self.mode[side.index()]
+    }
+
+    /// Asks a hand to go to a closure or to grip with a force.
+    pub fn set_mode(&mut self, side: Side, mode: GripMode) {
+        self.mode[side.index()] = mode;
+    }
+
+    /// The posture a hand closes to.
+    pub fn set_synergy(&mut self, side: Side, synergy: Synergy) {
+        self.synergy[side.index()] = synergy;
+    }
+
+    /// The closure command being sent to a hand, in [0, 1].
+    pub fn closure(&self, side: Side) -> f64 {
+        self.closure[side.index()]
+    }
+
+    /// Sets the closure rate limit of both hands (1/s: 0 → 1 in `1/rate` seconds).
+    pub fn set_rate(&mut self, rate: f64) {
+        self.rate = rate;
     }
 
     /// Mean normal force of the two grasp sides of a hand (N).
-    pub fn grip_force(&self, sim: &Sim, side: usize) -> f64 {
-        let [a, b] = self.hands[side].side_forces(sim);
+    pub fn grip_force(&self, sim: &Sim, side: Side) -> f64 {
+        let [a, b] = self.hands[side.index()].side_forces(sim);
         0.5 * (a + b)
     }
 
     /// Smaller of the two grasp sides' forces (N): both sides touching means a grasp (0 for a
     /// hand with nothing to grasp with).
-    pub fn min_pad_force(&self, sim: &Sim, side: usize) -> f64 {
-        let [a, b] = self.hands[side].side_forces(sim);
+    pub fn min_pad_force(&self, sim: &Sim, side: Side) -> f64 {
+        let [a, b] = self.hands[side.index()].side_forces(sim);
         a.min(b)
     }
 
-    /// One control tick: updates the closure commands and writes the actuators.
+    /// One control tick: updates the closure commands and writes the hands' actuators (and
+    /// no others).
     pub fn compute(&mut self, sim: &Sim, cmd: &mut [f64]) {
         let step = self.rate * self.dt;
-        for side in 0..2 {
+        for hand in Side::BOTH {
+            let side = hand.index();
             let c = self.closure[side];
             self.closure[side] = match self.mode[side] {
                 GripMode::Position(target) => c + (target.clamp(0.0, 1.0) - c).clamp(-step, step),
                 GripMode::Force { newtons } => {
-                    let f = self.grip_force(sim, side);
-                    if self.min_pad_force(sim, side) < 0.05 * newtons.max(0.1) {
+                    let f = self.grip_force(sim, hand);
+                    if self.min_pad_force(sim, hand) < 0.05 * newtons.max(0.1) {
                         // Not yet touching on both sides: close at the rate limit.
                         c + step
                     } else {

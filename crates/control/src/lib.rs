@@ -21,7 +21,7 @@ mod standing;
 pub mod traj;
 mod upper;
 pub use admittance::{Admittance, AdmittanceParams};
-pub use gripper::{GripMode, Grippers, SIDES, Synergy};
+pub use gripper::{GripMode, Grippers, Synergy};
 pub use standing::{StandConfig, StandingController};
 pub use upper::{CASCADE_GAINS, CascadeGains, UpperBodyController, Variant};
 

@@ -1,7 +1,7 @@
 //! Standing without a policy: leg joint PD around a slightly crouched pose, plus a balance term
 //! that keeps the centre of mass over the middle of the support polygon through ankle torques.
 //!
-//! Joint PD alone does not stand this robot (`../shared/notes/standing.md`: at HOMIE's gains and
+//! Joint PD alone does not stand this robot (`docs/models.md`: at HOMIE's gains and
 //! default pose it falls forward in ~1.6 s): the ankles must act on where the CoM is. The balance
 //! term is an ankle strategy, τ_pitch = k·(x_com − x_support) + d·ẋ_com (and the same on roll for
 //! y), with an integral on the CoM offset so the pelvis does not creep.

@@ -79,10 +79,11 @@ pub struct UpperBodyController {
     pub group: JointGroup,
     pub variant: Variant,
     pub gains: Vec<CascadeGains>,
-    /// Desired joint positions, velocities and accelerations (G1_UPPER_JOINTS order).
-    pub target: Vec<f64>,
-    pub target_vel: Vec<f64>,
-    pub target_acc: Vec<f64>,
+    /// Desired joint positions, velocities and accelerations (G1_UPPER_JOINTS order): written
+    /// by the reference generators through [`UpperBodyController::set_reference`].
+    target: Vec<f64>,
+    target_vel: Vec<f64>,
+    target_acc: Vec<f64>,
     /// Turn the feedforward off (only for experiments; `Variant::Pd` never uses it).
     pub feedforward: bool,
     dt: f64,
@@ -113,6 +114,36 @@ impl UpperBodyController {
             pos_int: vec![0.0; n],
             vel_int: vec![0.0; n],
         })
+    }
+
+    /// The desired joint positions (the group's order).
+    pub fn target(&self) -> &[f64] {
+        &self.target
+    }
+
+    /// The desired position, velocity and acceleration of the group's joint `i`.
+    pub fn reference(&self, i: usize) -> (f64, f64, f64) {
+        (self.target[i], self.target_vel[i], self.target_acc[i])
+    }
+
+    /// Sets the desired position, velocity and acceleration of the group's joint `i`.
+    pub fn set_reference(&mut self, i: usize, q: f64, qd: f64, qdd: f64) {
+        self.target[i] = q;
+        self.target_vel[i] = qd;
+        self.target_acc[i] = qdd;
+    }
+
+    /// Keeps joint `i`'s desired position and brings its desired velocity and acceleration to
+    /// zero (the joint holds where its reference is).
+    pub fn freeze(&mut self, i: usize) {
+        self.target_vel[i] = 0.0;
+        self.target_acc[i] = 0.0;
+    }
+
+    /// Sets the desired positions to the joints' measured positions (velocities and
+    /// accelerations stay as they are).
+    pub fn target_measured(&mut self, sim: &Sim) {
+        self.group.read_positions(sim, &mut self.target);
     }
 
     /// Sets a static target (velocity and acceleration zero).

@@ -28,7 +28,7 @@ fn model_and_start() -> (Model, Vec<f64>) {
     )
     .expect("tasks/stand.toml");
     let assets = Assets::locate().expect("assets (set WBHOLD_ASSETS)");
-    let mut sim = wbhold_sim::build(&assets, &task).expect("scene");
+    let mut sim = wbhold_sim::build(&assets, &task.scene()).expect("scene");
     let legs = StandingController::new(&sim, StandConfig::default()).expect("legs");
     let pose = legs.pose_by_name();
     place_robot(&mut sim, &pose, [0.0, 0.0], 0.0).expect("place");

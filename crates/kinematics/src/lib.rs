@@ -18,6 +18,9 @@
 //!   target with Levenberg–Marquardt step control and optional random restarts, and reports
 //!   why it stopped ([`IkStatus`]).
 //!
+//! - [`frames`]: yaw, tilt and heading-frame transforms, quaternion products and rotations about
+//!   z, used by every crate above this one so each is computed one way; [`Side`] names an arm.
+//!
 //! Ill-conditioned or infeasible problems are typed errors ([`IkError`], [`QpError`]), never
 //! NaN. Only `wbhold-sim` touches MuJoCo: this crate uses its [`wbhold_sim::Kinematics`].
 //! Nothing allocates per iteration once the configuration, tasks and solver are built.
@@ -47,18 +50,23 @@
 //! ```
 mod configuration;
 mod error;
+pub mod frames;
 mod limits;
 mod pose;
 pub mod qp;
 mod solve;
+mod stack;
 mod tasks;
 
 pub use configuration::{
     Backend, Configuration, Frame, G1_UPPER_BODY_JOINTS, IkJoint, JacobianScratch,
 };
 pub use error::{IkError, QpError};
+pub use frames::Heading;
 pub use limits::{ConfigurationLimit, G1_UPPER_BODY_VELOCITY_LIMITS, Limit, VelocityLimit};
 pub use pose::{Pose, mat_from_quat, normalize_quat, quat_from_mat};
 pub use qp::{BoxQp, BoxQpSolver, QpSolver, QpStats};
 pub use solve::{ConvergeOptions, ConvergeReport, IkSolver, IkStatus, Objective, integrate, solve};
+pub use stack::IkStack;
 pub use tasks::{DampingTask, FrameError, FrameTask, PostureTask, RelativeFrameTask, Task};
+pub use wbhold_sim::Side;

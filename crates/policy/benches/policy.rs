@@ -16,7 +16,7 @@ const FLAT_TASK: &str = "[task]\nname = \"bench\"\n[[steps]]\nkind = \"hold\"\nd
 fn placed_sim() -> Sim {
     let assets = wbhold_sim::Assets::locate().expect("assets: set WBHOLD_ASSETS");
     let task = wbhold_task::parse_task_str(FLAT_TASK, Path::new("bench.toml")).expect("task");
-    let mut sim = wbhold_sim::build(&assets, &task).expect("scene");
+    let mut sim = wbhold_sim::build(&assets, &task.scene()).expect("scene");
     let stand = StandingController::new(&sim, StandConfig::default()).expect("standing");
     let pose = stand.pose_by_name();
     wbhold_control::place_robot(&mut sim, &pose, [0.0, 0.0], 0.0).expect("place");

@@ -72,7 +72,7 @@ fn homie_walks_while_the_arms_trace_circles() {
         idx("right_shoulder_pitch_joint"),
         idx("right_shoulder_roll_joint"),
     );
-    let home = rig.upper.target.clone();
+    let home = rig.upper.target().to_vec();
     let (amp, w) = (0.3, std::f64::consts::TAU * 0.5);
     let dt = rig.sim.timestep();
     let mut seen_dvx = 0.0;
@@ -83,14 +83,20 @@ fn homie_walks_while_the_arms_trace_circles() {
         let a = amp * (t.min(1.0));
         let (s, c) = (w * t).sin_cos();
         for (i, sign) in [(lp, 1.0), (rp, 1.0)] {
-            rig.upper.target[i] = home[i] - a * (1.0 - c) * sign;
-            rig.upper.target_vel[i] = -a * w * s * sign;
-            rig.upper.target_acc[i] = -a * w * w * c * sign;
+            rig.upper.set_reference(
+                i,
+                home[i] - a * (1.0 - c) * sign,
+                -a * w * s * sign,
+                -a * w * w * c * sign,
+            );
         }
         for (i, sign) in [(lr, 1.0), (rr, -1.0)] {
-            rig.upper.target[i] = home[i] + sign * a * s;
-            rig.upper.target_vel[i] = sign * a * w * c;
-            rig.upper.target_acc[i] = -sign * a * w * w * s;
+            rig.upper.set_reference(
+                i,
+                home[i] + sign * a * s,
+                sign * a * w * c,
+                -sign * a * w * w * s,
+            );
         }
         rig.tick();
         assert!(!common::fallen(&rig.sim), "fell at t = {t:.2} s");

@@ -1,10 +1,13 @@
 //! wbhold's simulation binding: the only crate that touches `mujoco-rs` (MuJoCo 3.17.0).
 //!
 //! - [`assets`]: locating the robot models and checking them against `models/assets.sha256`;
-//! - [`scene`]: composing a G1 body + an end-effector per arm ([`variant`]) + task objects with
-//!   MjSpec, exporting MJCF;
+//! - [`desc`]: what a scene is made of ([`SceneDesc`]: robot variant, objects, props), the
+//!   simulation's own description (the task format converts its files into it);
+//! - [`scene`]: composing a G1 body + an end-effector per arm ([`variant`]) + objects and props
+//!   with MjSpec, exporting MJCF;
 //! - [`Sim`]: the running simulation, with name lookups done once at start-up.
 pub mod assets;
+pub mod desc;
 mod error;
 pub mod g1;
 mod kinematics;
@@ -14,26 +17,25 @@ mod sim;
 pub mod variant;
 
 pub use assets::Assets;
+pub use desc::{EndEffector, ObjectSpec, PropKind, PropSpec, RobotBody, SceneDesc, Shape, Side};
 pub use error::SimError;
 pub use kinematics::Kinematics;
 pub use model::{GeomInfo, GeomKind, JointRef, Model, SensorRef};
 pub use sim::{ContactInfo, MUJOCO_VERSION, Sim, check_mujoco_version};
 
-use wbhold_task::TaskFile;
-
-/// Composes and compiles the scene of a task, ready to step.
-pub fn build(assets: &Assets, task: &TaskFile) -> Result<Sim, SimError> {
-    build_with(assets, task, scene::SceneOptions::default())
+/// Composes and compiles a scene, ready to step.
+pub fn build(assets: &Assets, desc: &SceneDesc) -> Result<Sim, SimError> {
+    build_with(assets, desc, scene::SceneOptions::default())
 }
 
 /// [`build`] with composition options.
 pub fn build_with(
     assets: &Assets,
-    task: &TaskFile,
+    desc: &SceneDesc,
     opts: scene::SceneOptions,
 ) -> Result<Sim, SimError> {
     check_mujoco_version()?;
-    let mut spec = scene::compose_with(assets, task, opts)?;
+    let mut spec = scene::compose_with(assets, desc, opts)?;
     let model = scene::compile(&mut spec)?;
-    Ok(Sim::new(model)?.with_robot(variant::Robot::of(&task.robot)))
+    Ok(Sim::new(model)?.with_robot(variant::Robot::of(desc.body, desc.end_effectors)))
 }

@@ -4,6 +4,7 @@
 //! (2F-85, Allegro or none; the body's own rubber hand is dropped for a mounted one), pinch
 //! sites, torque-motor actuators with the G1's torque limits, touch sensors on site zones, a
 //! floor, the task's objects and static props.
+use crate::desc::{PropKind, SceneDesc, Shape, Side};
 use crate::g1::{G1_LEG_JOINTS, G1_UPPER_JOINTS};
 use crate::variant::{BodyDesc, Robot, touch_sensor};
 use crate::{Assets, SimError};
@@ -11,15 +12,11 @@ use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_editing::{MjsBody, MjsSite};
 use mujoco_rs::wrappers::mj_model::{MjtGeomBase, MjtObjBase};
 use std::path::Path;
-use wbhold_task::{PropKind, Shape, TaskFile};
 
 /// Where the 2F-85's pinch point sits on the 29-DoF's wrist_yaw_link (+x, metres): the mount
 /// offset (0.0415, where menagerie puts the rubber hand) plus its base_mount→pinch distance
 /// (0.007 + 0.0038 + 0.145).
 pub const PINCH_OFFSET_X: f64 = 0.0415 + 0.007 + 0.0038 + 0.145;
-
-/// Arms of the robot, in the order used everywhere.
-pub const SIDES: [&str; 2] = ["left", "right"];
 
 /// A touch zone: a box site enclosing (part of) a body's collision geometry, and the touch sensor
 /// reading the normal force of the contacts inside it.
@@ -46,7 +43,8 @@ pub fn touch_zones(robot: &Robot) -> Vec<TouchZone> {
         zone("touch_torso_left".into(), "torso_link".into(), Some(true)),
         zone("touch_torso_right".into(), "torso_link".into(), Some(false)),
     ];
-    for (s, side) in SIDES.iter().enumerate() {
+    for side in Side::BOTH {
+        let (s, side) = (side.index(), side.as_str());
         zones.push(zone(
             touch_sensor(side, "upper_arm"),
             format!("{side}_shoulder_yaw_link"),
@@ -92,18 +90,18 @@ pub struct SceneOptions {
     pub pinch_load_kg: Option<f64>,
 }
 
-/// Builds the composed scene for a task. The returned spec compiles with [`compile`].
-pub fn compose(assets: &Assets, task: &TaskFile) -> Result<MjSpec, SimError> {
-    compose_with(assets, task, SceneOptions::default())
+/// Builds the composed scene. The returned spec compiles with [`compile`].
+pub fn compose(assets: &Assets, desc: &SceneDesc) -> Result<MjSpec, SimError> {
+    compose_with(assets, desc, SceneOptions::default())
 }
 
 /// [`compose`] with extra options.
 pub fn compose_with(
     assets: &Assets,
-    task: &TaskFile,
+    desc: &SceneDesc,
     opts: SceneOptions,
 ) -> Result<MjSpec, SimError> {
-    let robot = Robot::of(&task.robot);
+    let robot = Robot::of(desc.body, desc.end_effectors);
     let body_dir = assets.verified_dir(robot.body.dir)?;
     let mut spec = load_spec(&body_dir.join(robot.body.file))?;
     spec.set_modelname(&format!(
@@ -117,7 +115,7 @@ pub fn compose_with(
         // The 2F-85 and the Allegro need an elliptic cone and impratio 10 for stable grasps
         // (their own scenes set them); setting them before attaching avoids an attach conflict.
         let opt = spec.option_mut();
-        opt.timestep = task.sim.timestep;
+        opt.timestep = desc.timestep;
         opt.cone = mujoco_rs::mujoco_c::mjtCone::mjCONE_ELLIPTIC as i32;
         opt.impratio = 10.0;
         opt.integrator = mujoco_rs::mujoco_c::mjtIntegrator::mjINT_IMPLICITFAST as i32;
@@ -129,20 +127,22 @@ pub fn compose_with(
         site.set_name(name)
             .map_err(|e| SimError::spec(format!("adding the site {name}"), e))?;
     }
-    for (s, side) in SIDES.iter().enumerate() {
+    for side in Side::BOTH {
+        let (s, side) = (side.index(), side.as_str());
         mount_hand(assets, &mut spec, &robot, s, side)?;
     }
     motorize_g1(&mut spec)?;
     add_floor_and_lights(&mut spec)?;
-    add_objects(&mut spec, task)?;
-    add_props(&mut spec, task)?;
+    add_objects(&mut spec, desc)?;
+    add_props(&mut spec, desc)?;
     add_touch_sensors(&mut spec, &robot)?;
     if let Some(kg) = opts.pinch_load_kg.filter(|kg| *kg > 0.0) {
         // A welded child body (the wrist links carry explicit inertials, so a geom's mass would
         // be ignored): a 3 cm solid sphere of the given mass.
         let r: f64 = 0.03;
         let i = 0.4 * kg * r * r;
-        for (s, side) in SIDES.iter().enumerate() {
+        for side in Side::BOTH {
+            let (s, side) = (side.index(), side.as_str());
             let pinch = pinch_on_link(&robot, s);
             let wrist = body_mut(&mut spec, &format!("{side}_{}", robot.body.hand_link))?;
             let load = wrist.add_body();
@@ -372,8 +372,8 @@ fn yaw_quat(yaw_deg: f64) -> [f64; 4] {
     [h.cos(), 0.0, 0.0, h.sin()]
 }
 
-fn add_objects(spec: &mut MjSpec, task: &TaskFile) -> Result<(), SimError> {
-    for obj in &task.objects {
+fn add_objects(spec: &mut MjSpec, desc: &SceneDesc) -> Result<(), SimError> {
+    for obj in &desc.objects {
         let world = spec.world_body_mut();
         let body = world.add_body();
         body.with_pos(obj.pos).with_quat(yaw_quat(obj.yaw_deg));
@@ -427,8 +427,8 @@ fn rotate_yaw(yaw_deg: f64, v: [f64; 3]) -> [f64; 3] {
     [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]]
 }
 
-fn add_props(spec: &mut MjSpec, task: &TaskFile) -> Result<(), SimError> {
-    for prop in &task.props {
+fn add_props(spec: &mut MjSpec, desc: &SceneDesc) -> Result<(), SimError> {
+    for prop in &desc.props {
         let q = yaw_quat(prop.yaw_deg);
         let at = |local: [f64; 3]| {
             let r = rotate_yaw(prop.yaw_deg, local);

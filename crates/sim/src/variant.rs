@@ -2,7 +2,7 @@
 //! mounts and what its touch zones, pads, actuators and postures are. Composition
 //! ([`crate::scene`]) and every controller read these descriptions; nothing downstream branches
 //! on the variant itself.
-use wbhold_task::{EndEffector, RobotBody, RobotOptions};
+use crate::desc::{EndEffector, RobotBody};
 
 /// The touch sensor of an arm's zone: `touch_<side>_<zone>` (its site `<sensor>_site`).
 pub fn touch_sensor(side: &str, zone: &str) -> String {
@@ -98,15 +98,15 @@ pub struct Robot {
 
 impl Default for Robot {
     fn default() -> Self {
-        Robot::of(&RobotOptions::default())
+        Robot::of(RobotBody::default(), [EndEffector::default(); 2])
     }
 }
 
 impl Robot {
-    pub fn of(opts: &RobotOptions) -> Robot {
+    pub fn of(body: RobotBody, end_effectors: [EndEffector; 2]) -> Robot {
         Robot {
-            body: body_desc(opts.body),
-            hands: opts.end_effectors.map(hand_desc),
+            body: body_desc(body),
+            hands: end_effectors.map(hand_desc),
         }
     }
 }

@@ -26,6 +26,10 @@ use std::path::Path;
 
 use serde::Serialize;
 
+pub use wbhold_sim::{
+    EndEffector, ObjectSpec, PropKind, PropSpec, RobotBody, SceneDesc, Shape, Side,
+};
+
 pub use error::{Diagnostic, TaskError};
 
 /// Read and validate a task file.
@@ -186,6 +190,18 @@ impl TaskFile {
         t
     }
 
+    /// What the simulation builds for this task: its robot variant, objects, props and
+    /// timestep.
+    pub fn scene(&self) -> SceneDesc {
+        SceneDesc {
+            timestep: self.sim.timestep,
+            body: self.robot.body,
+            end_effectors: self.robot.end_effectors,
+            objects: self.objects.clone(),
+            props: self.props.clone(),
+        }
+    }
+
     /// Sum of the durations of all steps that have one, in seconds.
     pub fn total_duration(&self) -> f64 {
         self.steps.iter().filter_map(Step::duration).sum()
@@ -246,7 +262,7 @@ impl RobotOptions {
     pub const DEFAULT_BASE_POS: [f64; 3] = [0.0, 0.0, 0.793];
 
     /// Why this robot cannot run `step`, if it cannot: a declared limit of the body or of the
-    /// step's arm's end-effector ([`RobotBody::limits`], [`EndEffector::limits`]), or a joint
+    /// step's arm's end-effector ([`body_limits`], [`effector_limits`]), or a joint
     /// the body lacks. The parser reports it at the step, so a task asks only for what its
     /// variant can do.
     pub fn cannot_run(&self, step: &Step) -> Option<String> {
@@ -258,13 +274,13 @@ impl RobotOptions {
             Step::Arm { arm, .. } => Some(*arm),
             _ => None,
         };
-        if let Some(l) = self.body.limits().iter().find(|l| l.kind == kind) {
+        if let Some(l) = body_limits(self.body).iter().find(|l| l.kind == kind) {
             return Some(format!("{} cannot: {}", self.body.as_str(), l.why));
         }
         if let Some(arm) = arm {
             let side = arm.as_str();
             let e = self.end_effectors[arm.index()];
-            if let Some(l) = e.limits().iter().find(|l| l.kind == kind) {
+            if let Some(l) = effector_limits(e).iter().find(|l| l.kind == kind) {
                 return Some(format!(
                     "the {side} arm's end-effector (robot.{side}_end_effector = \"{}\") cannot: {}",
                     e.as_str(),
@@ -272,7 +288,7 @@ impl RobotOptions {
                 ));
             }
         }
-        let missing = self.body.missing_joints();
+        let missing = missing_joints(self.body);
         match step {
             Step::Torso { roll, pitch, .. } => {
                 let asks = [("waist_roll", *roll), ("waist_pitch", *pitch)];
@@ -310,102 +326,52 @@ impl Default for RobotOptions {
     }
 }
 
-/// `robot.body`
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize)]
-pub enum RobotBody {
-    /// Unitree G1, 29 actuated DoF. TOML: `"g1_29dof"`.
-    #[default]
-    #[serde(rename = "g1_29dof")]
-    G1_29dof,
-    /// Unitree's own 23-DoF G1 (no waist roll/pitch, no wrist pitch/yaw; its six placeholder
-    /// joints on dummy bodies are left out of control). TOML: `"g1_23dof"`.
-    #[serde(rename = "g1_23dof")]
-    G1_23dof,
-}
-
-impl RobotBody {
-    /// The TOML spelling.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            RobotBody::G1_29dof => "g1_29dof",
-            RobotBody::G1_23dof => "g1_23dof",
-        }
-    }
-
-    /// What this body cannot do.
-    pub fn limits(self) -> &'static [Limit] {
-        match self {
-            RobotBody::G1_29dof => &[],
-            RobotBody::G1_23dof => &[Limit {
-                kind: "wrist_torso_hold",
-                why: "without wrist pitch and yaw its arm cannot lay the wrist over the object \
-                      (the IK ends 52° from the hold's keypoint)",
-            }],
-        }
-    }
-
-    /// The 29-DoF G1's joints this body lacks, by key (`waist_roll`; arm joints as in
-    /// [`ARM_JOINT_KEYS`], for both arms).
-    pub fn missing_joints(self) -> &'static [&'static str] {
-        match self {
-            RobotBody::G1_29dof => &[],
-            RobotBody::G1_23dof => &["waist_roll", "waist_pitch", "wrist_pitch", "wrist_yaw"],
-        }
+/// Step kinds a body cannot run ([`RobotOptions::cannot_run`]).
+pub fn body_limits(body: RobotBody) -> &'static [Limit] {
+    match body {
+        RobotBody::G1_29dof => &[],
+        RobotBody::G1_23dof => &[Limit {
+            kind: "wrist_torso_hold",
+            why: "without wrist pitch and yaw its arm cannot lay the wrist over the object \
+                  (the IK ends 52° from the hold's keypoint)",
+        }],
     }
 }
 
-/// `robot.end_effector`
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize)]
-pub enum EndEffector {
-    /// Robotiq 2F-85 parallel gripper on each wrist. TOML: `"robotiq_2f85"`.
-    #[default]
-    #[serde(rename = "robotiq_2f85")]
-    Robotiq2f85,
-    /// Wonik Allegro hand (16 joints; postures open / power / pinch). TOML: `"allegro"`.
-    #[serde(rename = "allegro")]
-    Allegro,
-    /// No end-effector: the bare wrist. TOML: `"none"`.
-    #[serde(rename = "none")]
-    None,
+/// The 29-DoF G1's joints a body lacks, by key (`waist_roll`; arm joints as in
+/// [`ARM_JOINT_KEYS`], for both arms).
+pub fn missing_joints(body: RobotBody) -> &'static [&'static str] {
+    match body {
+        RobotBody::G1_29dof => &[],
+        RobotBody::G1_23dof => &["waist_roll", "waist_pitch", "wrist_pitch", "wrist_yaw"],
+    }
 }
 
-impl EndEffector {
-    /// The TOML spelling.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            EndEffector::Robotiq2f85 => "robotiq_2f85",
-            EndEffector::Allegro => "allegro",
-            EndEffector::None => "none",
-        }
-    }
-
-    /// What an arm with this end-effector cannot do.
-    pub fn limits(self) -> &'static [Limit] {
-        const NO_HAND: &str =
-            "there is no hand to grasp with (use \"robotiq_2f85\" or \"allegro\")";
-        const HOLD: &str = "the wrist–torso hold is tuned with the 2F-85 on the wrist: with this \
-                            end-effector the box slips out as the robot stands up";
-        match self {
-            EndEffector::Robotiq2f85 => &[],
-            EndEffector::Allegro => &[Limit {
+/// Step kinds an arm with this end-effector cannot run.
+pub fn effector_limits(e: EndEffector) -> &'static [Limit] {
+    const NO_HAND: &str = "there is no hand to grasp with (use \"robotiq_2f85\" or \"allegro\")";
+    const HOLD: &str = "the wrist–torso hold is tuned with the 2F-85 on the wrist: with this \
+                        end-effector the box slips out as the robot stands up";
+    match e {
+        EndEffector::Robotiq2f85 => &[],
+        EndEffector::Allegro => &[Limit {
+            kind: "wrist_torso_hold",
+            why: HOLD,
+        }],
+        EndEffector::None => &[
+            Limit {
+                kind: "gripper_grasp",
+                why: NO_HAND,
+            },
+            Limit {
+                kind: "gripper_place",
+                why: NO_HAND,
+            },
+            Limit {
                 kind: "wrist_torso_hold",
                 why: HOLD,
-            }],
-            EndEffector::None => &[
-                Limit {
-                    kind: "gripper_grasp",
-                    why: NO_HAND,
-                },
-                Limit {
-                    kind: "gripper_place",
-                    why: NO_HAND,
-                },
-                Limit {
-                    kind: "wrist_torso_hold",
-                    why: HOLD,
-                },
-            ],
-        }
+            },
+        ],
     }
 }
 
@@ -434,94 +400,6 @@ impl Default for SimOptions {
             log_rate_hz: Self::DEFAULT_LOG_RATE_HZ,
         }
     }
-}
-
-/// `[[objects]]`: a free rigid body the robot may carry.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ObjectSpec {
-    pub name: String,
-    pub shape: Shape,
-    /// kg, > 0.
-    pub mass: f64,
-    /// MuJoCo `[sliding, torsional, rolling]`.
-    pub friction: [f64; 3],
-    /// World position of the body centre at start, metres.
-    pub pos: [f64; 3],
-    pub yaw_deg: f64,
-    pub rgba: [f32; 4],
-}
-
-impl ObjectSpec {
-    pub const DEFAULT_FRICTION: [f64; 3] = [1.0, 0.005, 0.0001];
-    pub const DEFAULT_RGBA: [f32; 4] = [0.8, 0.3, 0.2, 1.0];
-}
-
-/// Object geometry (half extents / radii in metres).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(tag = "shape", rename_all = "snake_case")]
-pub enum Shape {
-    Box { half_size: [f64; 3] },
-    Cylinder { radius: f64, half_height: f64 },
-    Sphere { radius: f64 },
-}
-
-impl Shape {
-    /// Half of the vertical extent in an orientation given by the world z row of its rotation
-    /// (`rz`: the world z components of the object's x, y and z axes), metres: how far the
-    /// lowest point lies below the centre, however the object is turned (e.g. a bottle on its
-    /// side).
-    pub fn half_height_turned(&self, rz: [f64; 3]) -> f64 {
-        match self {
-            Shape::Box { half_size } => (0..3).map(|i| rz[i].abs() * half_size[i]).sum(),
-            Shape::Cylinder {
-                radius,
-                half_height,
-            } => {
-                let c = rz[2].clamp(-1.0, 1.0);
-                c.abs() * half_height + (1.0 - c * c).sqrt() * radius
-            }
-            Shape::Sphere { radius } => *radius,
-        }
-    }
-
-    /// Half of the vertical extent when upright (yaw only), metres.
-    pub fn half_height(&self) -> f64 {
-        match self {
-            Shape::Box { half_size } => half_size[2],
-            Shape::Cylinder { half_height, .. } => *half_height,
-            Shape::Sphere { radius } => *radius,
-        }
-    }
-}
-
-/// `[[props]]`: static scenery.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct PropSpec {
-    pub name: String,
-    pub kind: PropKind,
-    /// See [`PropKind`] for which point of the prop this is.
-    pub pos: [f64; 3],
-    pub yaw_deg: f64,
-    pub rgba: [f32; 4],
-}
-
-impl PropSpec {
-    pub const DEFAULT_RGBA: [f32; 4] = [0.6, 0.6, 0.6, 1.0];
-    pub const DEFAULT_CONTAINER_WALL: f64 = 0.01;
-}
-
-/// Prop geometry (half extents in metres).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum PropKind {
-    /// Table top slab `half_size`; `pos` is the centre of the top surface.
-    /// Legs down to the floor are the simulator's business.
-    Table { half_size: [f64; 3] },
-    /// Open-topped box with outer half extents `half_size` and wall/floor
-    /// thickness `wall`; `pos` is the centre of the (outer) floor underside.
-    Container { half_size: [f64; 3], wall: f64 },
-    /// Static box; `pos` is its centre.
-    Block { half_size: [f64; 3] },
 }
 
 /// `[[steps]]`: what the controller does, in order.
@@ -556,7 +434,7 @@ pub enum Step {
     /// over `duration` s (minimum jerk), then hold them: poses an arm in free space, e.g. out of
     /// the way before a body hold.
     Arm {
-        arm: Arm,
+        arm: Side,
         /// Shoulder pitch, roll, yaw, elbow, wrist roll, pitch, yaw (`ARM_JOINT_KEYS`).
         joints: [Option<f64>; 7],
         duration: f64,
@@ -582,7 +460,7 @@ pub enum Step {
     /// the heading, until a later body hold (`wrist_torso_hold`) on it succeeds.
     Handover {
         object: String,
-        arm: Option<Arm>,
+        arm: Option<Side>,
         pos: [f64; 3],
         yaw_deg: f64,
     },
@@ -623,7 +501,7 @@ pub const ARM_JOINT_KEYS: [&str; 7] = [
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BodyHold {
     pub object: String,
-    pub arm: Arm,
+    pub arm: Side,
     pub strategy: Strategy,
     /// Commanded contact force (N).
     pub force: f64,
@@ -683,30 +561,6 @@ impl BodyHold {
     pub const DEFAULT_INCLINE: f64 = 0.12;
 }
 
-/// Which arm (and gripper).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Arm {
-    Left,
-    Right,
-}
-
-impl Arm {
-    /// 0 for left, 1 for right (the order of every per-side array).
-    pub fn index(self) -> usize {
-        match self {
-            Arm::Left => 0,
-            Arm::Right => 1,
-        }
-    }
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Arm::Left => "left",
-            Arm::Right => "right",
-        }
-    }
-}
-
 /// The frame a step's target is given in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -725,7 +579,7 @@ pub enum TargetFrame {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GripperGrasp {
     pub object: String,
-    pub arm: Arm,
+    pub arm: Side,
     pub strategy: Strategy,
     /// Grip force per pad in force mode (N); default: 3× what friction needs for the mass.
     pub grip_force: Option<f64>,

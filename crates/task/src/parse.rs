@@ -1,7 +1,7 @@
 //! Task file v0: walk the spanned TOML tree and build a [`TaskFile`].
 
 use crate::{
-    Approach, Arm, BodyHold, Criterion, GripperGrasp, GripperPlace, HoldAt, Strategy, TargetFrame,
+    Approach, BodyHold, Criterion, GripperGrasp, GripperPlace, HoldAt, Strategy, TargetFrame,
 };
 use std::ops::Range;
 use std::path::Path;
@@ -14,7 +14,7 @@ use crate::value::{
     uint,
 };
 use crate::{
-    EndEffector, ObjectSpec, PolicyName, PropKind, PropSpec, RobotBody, RobotOptions, Shape,
+    EndEffector, ObjectSpec, PolicyName, PropKind, PropSpec, RobotBody, RobotOptions, Shape, Side,
     SimOptions, Step, TaskFile, TaskMeta, UpperController, WaitUntil, Walk, WalkUntil,
 };
 
@@ -913,9 +913,9 @@ fn object_ref(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<String>
 }
 
 /// The `arm` values.
-const ARMS: [(&str, Arm); 2] = [("left", Arm::Left), ("right", Arm::Right)];
+const ARMS: [(&str, Side); 2] = [("left", Side::Left), ("right", Side::Right)];
 
-fn arm(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Arm> {
+fn arm(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<Side> {
     t.req(ctx, "arm", &one_of(&["left", "right"]), |f, v| {
         enum_value(ctx, f, v, &ARMS)
     })

@@ -313,7 +313,7 @@ approach = "direct"
         t.steps[1],
         Step::Handover {
             object: "b".into(),
-            arm: Some(wbhold_task::Arm::Right),
+            arm: Some(wbhold_task::Side::Right),
             pos: [0.0; 3],
             yaw_deg: 0.0
         }

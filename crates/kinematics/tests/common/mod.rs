@@ -42,7 +42,7 @@ pub fn standing() -> (Sim, Vec<f64>) {
     )
     .unwrap_or_else(|e| panic!("{e}"));
     let assets = Assets::locate().unwrap_or_else(|e| panic!("{e}"));
-    let mut sim = wbhold_sim::build(&assets, &task).unwrap_or_else(|e| panic!("{e}"));
+    let mut sim = wbhold_sim::build(&assets, &task.scene()).unwrap_or_else(|e| panic!("{e}"));
     let legs =
         StandingController::new(&sim, StandConfig::default()).unwrap_or_else(|e| panic!("{e}"));
     let pose = legs.pose_by_name();

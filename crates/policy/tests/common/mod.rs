@@ -26,7 +26,7 @@ pub fn assets() -> wbhold_sim::Assets {
 pub fn sim() -> Sim {
     let task = wbhold_task::parse_task_str(FLAT_TASK, Path::new("policy-flat.toml"))
         .expect("flat task parses");
-    wbhold_sim::build(&assets(), &task).expect("scene builds")
+    wbhold_sim::build(&assets(), &task.scene()).expect("scene builds")
 }
 
 /// The composed scene with the robot standing at the default leg pose, feet on the floor, like

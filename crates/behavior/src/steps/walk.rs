@@ -1,0 +1,85 @@
+//! `walk` for a time or a distance: the walking policy follows a velocity command; a straight
+//! walk holds the heading it started with (a held object's weight makes the policy curve).
+use super::Clock;
+use crate::behavior::{Behavior, StartError};
+use crate::failure::{Failure, FailureKind};
+use crate::holds::Holds;
+use crate::stage::Status;
+use wbhold_kin::frames::{wrap_angle, yaw_of_quat};
+use wbhold_robot::Robot;
+use wbhold_task::WalkUntil;
+
+/// Heading hold of straight walks: yaw-rate command per radian of heading error (1/s), its
+/// bound (rad/s) and how often it is updated (s; the policy runs at 50 Hz).
+pub const HEADING_GAIN: f64 = 1.5;
+pub const MAX_STEER: f64 = 0.4;
+pub const STEER_PERIOD_S: f64 = 0.02;
+
+/// The yaw-rate command that holds a walk's `heading` (rad) at pelvis yaw `yaw`.
+pub fn heading_rate(heading: f64, yaw: f64) -> f64 {
+    (HEADING_GAIN * wrap_angle(heading - yaw)).clamp(-MAX_STEER, MAX_STEER)
+}
+
+/// The pelvis's yaw now (rad).
+pub(crate) fn pelvis_yaw(robot: &Robot) -> f64 {
+    yaw_of_quat(robot.sim().xquat(robot.pelvis()))
+}
+
+pub struct Walk {
+    walk: wbhold_task::Walk,
+    timeout: f64,
+    clock: Clock,
+    start_xy: [f64; 2],
+    /// The heading a straight walk holds (rad), and when the steering was last sent (s).
+    heading: f64,
+    steered_at: f64,
+}
+
+impl Walk {
+    /// `expected`: the step's expected duration (the default timeout is twice it plus 5 s).
+    pub fn new(expected: f64, walk: wbhold_task::Walk) -> Walk {
+        Walk {
+            timeout: walk.timeout.unwrap_or(2.0 * expected + 5.0),
+            walk,
+            clock: Clock::default(),
+            start_xy: [0.0; 2],
+            heading: 0.0,
+            steered_at: 0.0,
+        }
+    }
+}
+
+impl Behavior for Walk {
+    fn start(&mut self, robot: &mut Robot, _: &Holds) -> Result<(), StartError> {
+        self.clock = Clock::start(robot);
+        let p = robot.sim().xpos(robot.pelvis());
+        self.start_xy = [p[0], p[1]];
+        self.steered_at = robot.time();
+        robot.walk(&self.walk)?;
+        self.heading = pelvis_yaw(robot);
+        Ok(())
+    }
+
+    fn update(&mut self, robot: &mut Robot) -> Status {
+        let w = &self.walk;
+        let elapsed = self.clock.elapsed(robot);
+        let p = robot.sim().xpos(robot.pelvis());
+        let walked = (p[0] - self.start_xy[0]).hypot(p[1] - self.start_xy[1]);
+        if w.yaw_rate == 0.0 && robot.time() - self.steered_at >= STEER_PERIOD_S {
+            self.steered_at = robot.time();
+            let rate = heading_rate(self.heading, pelvis_yaw(robot));
+            if let Err(e) = robot.set_walk_command(w.policy, w.vx, w.vy, rate) {
+                return Status::Failed(Failure::new(FailureKind::Steering, e.to_string()));
+            }
+        }
+        match w.until {
+            WalkUntil::Duration(d) if self.clock.passed(robot, d) => Status::Done,
+            WalkUntil::Distance(d) if walked >= d => Status::Done,
+            WalkUntil::Distance(d) if elapsed >= self.timeout => Status::Failed(Failure::new(
+                FailureKind::Timeout,
+                format!("walked {walked:.2} of {d:.2} m in {elapsed:.1} s"),
+            )),
+            _ => Status::Running,
+        }
+    }
+}
