@@ -1,0 +1,151 @@
+//! The robot as a whole (physics; run in release): each driver moves only its own joints'
+//! references, a helper's hand holds an object until it lets go, the legs change hands between
+//! the standing controller and the walking policy.
+mod common;
+use wbhold_kin::frames::{distance, rot_z};
+use wbhold_robot::{ArmFrame, Keypoint, Robot, arm_joints};
+use wbhold_sim::Side;
+use wbhold_task::PolicyName;
+
+const CUBE_SCENE: &str = r#"
+[task]
+name = "cube"
+[[objects]]
+name = "cube"
+shape = "box"
+size = [0.03, 0.03, 0.03]
+mass = 0.3
+pos = [0.6, -0.6, 0.03]
+[[steps]]
+kind = "hold"
+duration = 1.0
+"#;
+
+fn robot(src: &str) -> Robot {
+    Robot::new(&common::assets(), &common::parse(src)).expect("the robot builds")
+}
+
+/// The references of the upper-body joints whose names start with any of `prefixes`.
+fn references(r: &Robot, keep: impl Fn(&str) -> bool) -> Vec<f64> {
+    r.upper()
+        .group
+        .joints
+        .iter()
+        .zip(r.upper().target())
+        .filter(|(j, _)| keep(&j.name))
+        .map(|(_, q)| *q)
+        .collect()
+}
+
+#[test]
+fn an_arm_move_changes_only_that_arms_references() {
+    let mut r = robot(CUBE_SCENE);
+    for _ in 0..1000 {
+        r.tick().unwrap();
+    }
+    let left = arm_joints(Side::Left);
+    let is_left = |n: &str| left.contains(&n);
+    let others0 = references(&r, |n| !is_left(n));
+    let left0 = references(&r, is_left);
+    let p0 = r.sim().site_xpos(r.zone_site(Side::Left, ArmFrame::Pinch));
+    let kp = Keypoint {
+        frame: ArmFrame::Pinch,
+        pose: wbhold_kin::Pose {
+            pos: [p0[0] + 0.05, p0[1] + 0.05, p0[2] + 0.05],
+            rot: rot_z(0.0),
+        },
+        orientation_cost: 0.0,
+        duration: 0.5,
+    };
+    r.move_arm(Side::Left, &kp, 0.01).expect("reachable");
+    for _ in 0..800 {
+        r.tick().unwrap();
+    }
+    assert_eq!(
+        references(&r, |n| !is_left(n)),
+        others0,
+        "another joint's reference moved"
+    );
+    let moved = references(&r, is_left)
+        .iter()
+        .zip(&left0)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        moved > 0.05,
+        "the left arm's references did not move ({moved:.3} rad)"
+    );
+    // The move went the keypoint's way (8.7 cm; it lives in the torso's frame, which sways a
+    // little), and the arm follows its reference.
+    let p = r.sim().site_xpos(r.zone_site(Side::Left, ArmFrame::Pinch));
+    let (off, moved) = (distance(p, kp.pose.pos), distance(p, p0));
+    assert!(
+        off < 0.02,
+        "the pinch point is {off:.3} m from the keypoint"
+    );
+    assert!((moved - 0.0866).abs() < 0.02, "moved {moved:.3} m");
+    let lag = r.tracking_error(Side::Left, ArmFrame::Pinch).unwrap();
+    assert!(lag < 0.01, "{lag:.3} m behind its reference");
+}
+
+#[test]
+fn a_helper_holds_an_object_where_it_put_it_until_it_lets_go() {
+    let mut r = robot(CUBE_SCENE);
+    let at = [0.5, -0.5, 0.9];
+    r.present("cube", at, [1.0, 0.0, 0.0, 0.0])
+        .expect("a task object");
+    assert!(r.is_presented("cube"));
+    let body = r.object("cube").unwrap().body;
+    for _ in 0..1000 {
+        r.tick().unwrap();
+    }
+    let held = r.sim().xpos(body);
+    assert!(
+        distance(held, at) < 0.005,
+        "held at {held:?}, put at {at:?}"
+    );
+    r.let_go("cube");
+    assert!(!r.is_presented("cube"));
+    for _ in 0..800 {
+        r.tick().unwrap();
+    }
+    let z = r.sim().xpos(body)[2];
+    assert!(z < 0.05, "let go, the cube stays up at {z:.3} m");
+    assert!(
+        r.present("no_such_object", at, [1.0, 0.0, 0.0, 0.0])
+            .is_err()
+    );
+}
+
+#[test]
+fn the_legs_go_to_the_policy_and_back_to_the_standing_controller() {
+    let mut r = robot(CUBE_SCENE);
+    assert_eq!(r.walking(), None);
+    assert_eq!(r.walk_command(), [0.0; 3]);
+    r.set_walk_command(PolicyName::Homie, 0.3, 0.0, 0.0)
+        .expect("HOMIE's weights (WBHOLD_POLICIES)");
+    assert_eq!(r.walking(), Some(PolicyName::Homie));
+    assert_eq!(r.walk_command(), [0.3, 0.0, 0.0]);
+    let x0 = r.sim().xpos(r.pelvis())[0];
+    for _ in 0..3000 {
+        r.tick().unwrap();
+    }
+    let x1 = r.sim().xpos(r.pelvis())[0];
+    assert!(x1 - x0 > 0.4, "walked {:.2} m in 3 s at 0.3 m/s", x1 - x0);
+    // Still first (a zero command: the policy stops stepping), then the standing controller.
+    r.keep_still().unwrap();
+    assert_eq!(r.walk_command(), [0.0; 3]);
+    for _ in 0..2000 {
+        r.tick().unwrap();
+    }
+    r.stand();
+    assert_eq!(r.walking(), None);
+    assert_eq!(r.walk_command(), [0.0; 3]);
+    for _ in 0..2000 {
+        r.tick().unwrap();
+    }
+    assert!(
+        !r.fallen(),
+        "the standing controller took over and the robot fell"
+    );
+}

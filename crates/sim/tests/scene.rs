@@ -1,0 +1,118 @@
+//! The simulation binding on its own scene descriptions (no task file): composition, names
+//! looked up once, contacts, and instability reported as an error.
+use wbhold_sim::{
+    Assets, EndEffector, ObjectSpec, PropKind, PropSpec, RobotBody, SceneDesc, Shape, SimError,
+};
+
+fn assets() -> Assets {
+    Assets::locate().expect("assets: set WBHOLD_ASSETS or run python3 scripts/setup.py")
+}
+
+fn cube(name: &str, pos: [f64; 3]) -> ObjectSpec {
+    ObjectSpec {
+        name: name.into(),
+        shape: Shape::Box {
+            half_size: [0.03; 3],
+        },
+        mass: 0.2,
+        friction: ObjectSpec::DEFAULT_FRICTION,
+        pos,
+        yaw_deg: 0.0,
+        rgba: ObjectSpec::DEFAULT_RGBA,
+    }
+}
+
+fn table(pos: [f64; 3]) -> PropSpec {
+    PropSpec {
+        name: "desk".into(),
+        kind: PropKind::Table {
+            half_size: [0.2, 0.3, 0.02],
+        },
+        pos,
+        yaw_deg: 30.0,
+        rgba: PropSpec::DEFAULT_RGBA,
+    }
+}
+
+#[test]
+fn a_description_composes_into_named_objects_props_and_the_robot() {
+    let desc = SceneDesc {
+        timestep: 0.002,
+        objects: vec![cube("cube", [1.0, 0.0, 0.73])],
+        props: vec![table([1.0, 0.0, 0.7])],
+        ..SceneDesc::default()
+    };
+    let sim = wbhold_sim::build(&assets(), &desc).expect("composes");
+    assert!((sim.timestep() - 0.002).abs() < 1e-15);
+    sim.body_id("cube").expect("the object's body");
+    sim.joint("cube_free").expect("its free joint");
+    sim.geom_id("desk_top").expect("the table top");
+    for i in 0..4 {
+        sim.geom_id(&format!("desk_leg{i}")).expect("a table leg");
+    }
+    // The default robot: a 2F-85 on each arm.
+    assert_eq!(sim.robot().hands[0].effector, EndEffector::Robotiq2f85);
+    assert_eq!(sim.robot().body.body, RobotBody::G1_29dof);
+    sim.site_id("left_pinch").expect("pinch site");
+    assert!(matches!(
+        sim.body_id("no_such_body"),
+        Err(SimError::MissingName { .. })
+    ));
+}
+
+#[test]
+fn an_object_dropped_on_the_table_comes_to_rest_on_it() {
+    let desc = SceneDesc {
+        objects: vec![cube("cube", [1.0, 0.0, 0.85])],
+        props: vec![table([1.0, 0.0, 0.7])],
+        ..SceneDesc::default()
+    };
+    let mut sim = wbhold_sim::build(&assets(), &desc).unwrap();
+    let cube = sim.body_id("cube").unwrap();
+    let top = sim.geom_id("desk_top").unwrap();
+    let mut touched = false;
+    for _ in 0..1500 {
+        sim.step().expect("stable");
+        touched |= (0..sim.ncon()).any(|i| {
+            let g = sim.contact_geoms(i);
+            (g[0] == top || g[1] == top)
+                && (sim.geom_body(g[0]) == cube || sim.geom_body(g[1]) == cube)
+        });
+    }
+    // The robot falls without a controller, but the cube lies on the 0.7 m top: its centre
+    // half its size above it.
+    let c = sim.xpos(cube);
+    assert!(touched, "the cube never touched the table top");
+    assert!((c[2] - 0.73).abs() < 0.005, "cube at {c:?}");
+}
+
+#[test]
+fn an_exploding_state_is_reported_as_unstable() {
+    let mut sim = wbhold_sim::build(&assets(), &SceneDesc::default()).unwrap();
+    let base = sim.joint("floating_base_joint").unwrap();
+    sim.qvel_mut()[base.dof] = f64::NAN;
+    match sim.step() {
+        Err(SimError::Unstable { reason, .. }) => {
+            assert!(
+                reason.contains("non-finite") || reason.contains("MuJoCo"),
+                "{reason}"
+            );
+        }
+        other => panic!("a NaN velocity stepped as {other:?}"),
+    }
+}
+
+#[test]
+fn the_23dof_body_composes_with_an_allegro_and_a_bare_wrist() {
+    let desc = SceneDesc {
+        body: RobotBody::G1_23dof,
+        end_effectors: [EndEffector::Allegro, EndEffector::None],
+        ..SceneDesc::default()
+    };
+    let sim = wbhold_sim::build(&assets(), &desc).expect("composes");
+    assert_eq!(sim.robot().hands[0].effector, EndEffector::Allegro);
+    assert_eq!(sim.robot().hands[1].effector, EndEffector::None);
+    sim.actuator_id("left_hand_ffa0")
+        .expect("an Allegro actuator");
+    assert!(sim.actuator_id("right_gripper_fingers_actuator").is_err());
+}
