@@ -36,7 +36,7 @@ impl HoldKind {
         match self {
             HoldKind::Gripper => ArmFrame::Pinch,
             HoldKind::WristTorso => ArmFrame::Wrist,
-            HoldKind::UnderArm => ArmFrame::Forearm,
+            HoldKind::UnderArm => ArmFrame::UpperArm,
         }
     }
 
@@ -63,6 +63,35 @@ pub fn distance_from_hold(robot: &Robot, side: Side, frame: ArmFrame, body: usiz
     let c = robot.sim().xpos(body);
     let z = robot.sim().site_xpos(robot.zone_site(side, frame));
     distance(c, z)
+}
+
+/// How far (m) a long box held under the arm is from the arm's holding point: to the nearest
+/// point of its long axis (the segment between its end faces' centres), not to its centre,
+/// which lies well ahead of the upper arm when the box is held near its rear.
+pub fn distance_from_axis(robot: &Robot, side: Side, frame: ArmFrame, body: usize) -> f64 {
+    let half = robot
+        .objects()
+        .iter()
+        .find(|o| o.body == body)
+        .map_or(0.0, |o| match o.spec.shape {
+            wbhold_sim::Shape::Box { half_size } => half_size[0],
+            _ => 0.0,
+        });
+    let c = robot.sim().xpos(body);
+    let a = wbhold_kin::frames::quat_x_axis(robot.sim().xquat(body));
+    let z = robot.sim().site_xpos(robot.zone_site(side, frame));
+    let d = [z[0] - c[0], z[1] - c[1], z[2] - c[2]];
+    let t = (d[0] * a[0] + d[1] * a[1] + d[2] * a[2]).clamp(-half, half);
+    distance(z, [c[0] + a[0] * t, c[1] + a[1] * t, c[2] + a[2] * t])
+}
+
+/// How far (m) a held object is from its hold: [`distance_from_axis`] for an under-arm hold,
+/// [`distance_from_hold`] otherwise.
+pub fn distance_from(robot: &Robot, side: Side, kind: HoldKind, body: usize) -> f64 {
+    match kind {
+        HoldKind::UnderArm => distance_from_axis(robot, side, kind.frame(), body),
+        _ => distance_from_hold(robot, side, kind.frame(), body),
+    }
 }
 
 /// The object is between the pads of `side`: both pads touch and it is near the pinch point.
@@ -98,13 +127,23 @@ pub fn check_body_hold(
     } else {
         robot.zone_force(side, frame)
     };
+    // Under the arm the forearm carries the object too (it cradles it from below).
+    let f = if frame == HoldKind::UnderArm.frame() {
+        f.max(robot.zone_force(side, ArmFrame::Forearm))
+    } else {
+        f
+    };
     if f < 0.2 {
         return Err(Failure::new(
             FailureKind::ContactLost,
             format!("the {frame:?} zone reads {f:.2} N"),
         ));
     }
-    let d = distance_from_hold(robot, side, frame, body);
+    let d = if frame == HoldKind::UnderArm.frame() {
+        distance_from_axis(robot, side, frame, body)
+    } else {
+        distance_from_hold(robot, side, frame, body)
+    };
     if d > MAX_HOLD_DISTANCE {
         return Err(Failure::new(
             FailureKind::Slipped,
@@ -212,7 +251,7 @@ impl Holds {
                 broken = Some((i, format!("it lies on the floor ({:.2} m high)", c[2])));
                 break;
             }
-            let d = distance_from_hold(robot, h.side, h.kind.frame(), h.body);
+            let d = distance_from(robot, h.side, h.kind, h.body);
             if d <= MAX_HOLD_DISTANCE {
                 h.away_since = None;
                 continue;

@@ -150,6 +150,19 @@ impl Sequencer {
                 };
                 // The robot holds it now: a helper holding it still (`handover`) lets go.
                 robot.let_go(&object);
+                // A hold it replaces (an under-arm hold the other gripper took over) ends.
+                if let Some(h) = self.holds.remove(&object) {
+                    log.event(Event {
+                        time,
+                        level: Level::Info,
+                        name: "hold_end".into(),
+                        message: format!(
+                            "{} ended: taken by the {} gripper",
+                            h.describe(),
+                            side.as_str()
+                        ),
+                    })?;
+                }
                 self.holds.add(&object, body, side, kind, time);
                 if let Some(h) = self.holds.get(&object) {
                     log.event(Event {

@@ -25,6 +25,7 @@ pub type Condition = Box<dyn FnMut(&Robot) -> bool + Send>;
 pub type CheckFn = Box<dyn FnMut(&Robot) -> Result<(), Failure> + Send>;
 pub type NormalFn = Box<dyn FnMut(&Robot) -> [f64; 3] + Send>;
 pub type ActionFn = Box<dyn FnMut(&mut Robot) -> Result<(), Failure> + Send>;
+pub type JointsFn = Box<dyn FnMut(&Robot) -> [f64; 7] + Send>;
 
 /// One stage of a primitive.
 pub enum Stage {
@@ -39,6 +40,17 @@ pub enum Stage {
         tolerance: f64,
         settle: f64,
         stop_when: Option<(Condition, Failure)>,
+    },
+    /// Move an arm's joints to a pose computed now (joint space, minimum jerk) over
+    /// `duration` s. With `stop_when`, the move is cut (the arm holds where its reference is)
+    /// as soon as the condition holds; if it never does, the stage fails with the given failure
+    /// or, without one, is done when the move ends.
+    Joints {
+        name: &'static str,
+        side: Side,
+        q: JointsFn,
+        duration: f64,
+        stop_when: Option<(Condition, Option<Failure>)>,
     },
     /// Command a hand and wait: until both sides touch (`contact`), or for `time` s.
     Grip {
@@ -156,6 +168,13 @@ fn start_stage(stage: &mut Stage, robot: &mut Robot) -> Result<(), Failure> {
                 .move_arm(*side, &kp, *tolerance)
                 .map_err(|e| Failure::from(e).in_stage(name))
         }
+        Stage::Joints {
+            side, q, duration, ..
+        } => {
+            let q = q(robot);
+            robot.move_arm_joints(*side, &q, *duration);
+            Ok(())
+        }
         Stage::Grip {
             side, mode, rate, ..
         } => {
@@ -234,6 +253,24 @@ fn check_stage(
                 ),
                 Ok(_) => Status::Done,
                 Err(e) => Status::Failed(Failure::from(e).in_stage(name)),
+            }
+        }
+        Stage::Joints {
+            name,
+            side,
+            stop_when,
+            ..
+        } => {
+            let moving = robot.arm(*side).moving(t);
+            let met = stop_when.as_mut().is_some_and(|(cond, _)| cond(robot));
+            if met {
+                robot.stop_arm(*side);
+                return Status::Done;
+            }
+            match stop_when {
+                _ if moving => Status::Running,
+                Some((_, Some(miss))) => Status::Failed(miss.clone().in_stage(name)),
+                _ => Status::Done,
             }
         }
         Stage::Grip { side, wait, .. } => match *wait {

@@ -86,6 +86,17 @@ pub fn quat_mul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
 }
 
 /// The conjugate (the inverse of a unit quaternion).
+/// The x axis of the frame a unit quaternion `[w, x, y, z]` rotates to (the rotation matrix's
+/// first column).
+pub fn quat_x_axis(q: [f64; 4]) -> [f64; 3] {
+    let [w, x, y, z] = q;
+    [
+        1.0 - 2.0 * (y * y + z * z),
+        2.0 * (x * y + w * z),
+        2.0 * (x * z - w * y),
+    ]
+}
+
 pub fn quat_conj(q: [f64; 4]) -> [f64; 4] {
     [q[0], -q[1], -q[2], -q[3]]
 }

@@ -111,7 +111,7 @@ pub struct ArmDriver {
     /// Controller index of each arm joint.
     map: [usize; 7],
     cfg: Configuration,
-    frames: [Frame; 3],
+    frames: [Frame; 4],
     stack: IkStack,
     limit: ConfigurationLimit,
     motion: Motion,
@@ -123,7 +123,7 @@ pub struct ArmDriver {
     /// The press force low-passed (time constant [`PRESS_FILTER_S`]): contacts chatter.
     press_force_filtered: f64,
     /// The touch zone (site and sensors) of each [`ArmFrame`].
-    zones: [Zone; 3],
+    zones: [Zone; 4],
     /// The arm's joint positions at start-up (the home pose).
     home: [f64; 7],
     /// The body's orientation weight and tolerance ([`wbhold_sim::variant::BodyDesc`]).
@@ -138,7 +138,7 @@ impl ArmDriver {
         sim: &Sim,
         upper: &UpperBodyController,
         side: Side,
-        zones: [Zone; 3],
+        zones: [Zone; 4],
     ) -> Result<ArmDriver, RobotError> {
         let names = arm_joints(side);
         let err = |e| RobotError::ik("arm IK set-up", e);
@@ -147,6 +147,7 @@ impl ArmDriver {
             cfg.site(&ArmFrame::Pinch.site(side)).map_err(err)?,
             cfg.site(&ArmFrame::Wrist.site(side)).map_err(err)?,
             cfg.site(&ArmFrame::Forearm.site(side)).map_err(err)?,
+            cfg.site(&ArmFrame::UpperArm.site(side)).map_err(err)?,
         ];
         let mut map = [0; 7];
         for (m, n) in map.iter_mut().zip(names) {
@@ -422,6 +423,9 @@ impl ArmDriver {
         const H: f64 = 0.01;
         let start = self.reference_pose(sim, upper, f)?;
         let q0 = self.reference(upper);
+        if f == ArmFrame::UpperArm {
+            return self.linearize_roll(f, start.pos, q0, normal);
+        }
         self.stack.posture.set_target(&q0).map_err(ik_err)?;
         let target = Pose {
             pos: std::array::from_fn(|k| start.pos[k] + H * normal[k]),
@@ -436,6 +440,35 @@ impl ArmDriver {
         }
         let q1 = self.cfg.joint_positions_vec();
         Ok(std::array::from_fn(|i| (q1[i] - q0[i]) / H))
+    }
+
+    /// ∂q/∂x for the upper arm: it presses by turning about the shoulder's roll axis (an arm
+    /// hugging an object to the torso's side), the other joints kept. The lever is measured by
+    /// turning the roll joint a little in the model.
+    fn linearize_roll(
+        &mut self,
+        f: ArmFrame,
+        p0: [f64; 3],
+        q0: [f64; 7],
+        normal: [f64; 3],
+    ) -> Result<[f64; 7], PlanError> {
+        const DQ: f64 = 0.01;
+        let mut q = q0;
+        q[1] += DQ;
+        self.cfg.set_joint_positions(&q).map_err(ik_err)?;
+        let p1 = self.cfg.pose(self.frame(f)).pos;
+        self.cfg.set_joint_positions(&q0).map_err(ik_err)?;
+        // Metres along the normal per radian of roll.
+        let dxdq: f64 = (0..3).map(|k| (p1[k] - p0[k]) * normal[k]).sum::<f64>() / DQ;
+        if dxdq.abs() < MIN_ROLL_LEVER {
+            return Err(PlanError::Unreachable {
+                position: dxdq.abs() * DQ,
+                orientation: 0.0,
+            });
+        }
+        let mut dqdx = [0.0; 7];
+        dqdx[1] = 1.0 / dxdq;
+        Ok(dqdx)
     }
 
     /// Leaves whatever the arm does and stops where its reference is.
@@ -507,6 +540,10 @@ impl ArmDriver {
         }
     }
 }
+
+/// Least lever (m per rad of shoulder roll) for an upper-arm press: below it the frame hardly
+/// moves along the press's normal when the shoulder rolls.
+const MIN_ROLL_LEVER: f64 = 0.02;
 
 /// The IK's joint limits of an arm with its shoulder roll kept `outward` rad or more away
 /// from the torso. No collision model in the IK: this keeps the upper arm from rolling into

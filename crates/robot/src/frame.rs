@@ -9,13 +9,20 @@ pub enum ArmFrame {
     Pinch,
     /// The wrist's touch zone (wrist–torso holds).
     Wrist,
-    /// The forearm's touch zone (under-arm holds).
+    /// The forearm's touch zone.
     Forearm,
+    /// The upper arm's touch zone (under-arm holds press with it).
+    UpperArm,
 }
 
 impl ArmFrame {
     /// Every frame, in the order of the per-frame arrays.
-    pub const ALL: [ArmFrame; 3] = [ArmFrame::Pinch, ArmFrame::Wrist, ArmFrame::Forearm];
+    pub const ALL: [ArmFrame; 4] = [
+        ArmFrame::Pinch,
+        ArmFrame::Wrist,
+        ArmFrame::Forearm,
+        ArmFrame::UpperArm,
+    ];
 
     /// The frame's site in the composed model.
     pub fn site(self, side: Side) -> String {
@@ -24,6 +31,7 @@ impl ArmFrame {
             ArmFrame::Pinch => format!("{s}_pinch"),
             ArmFrame::Wrist => format!("touch_{s}_wrist_site"),
             ArmFrame::Forearm => format!("touch_{s}_forearm_site"),
+            ArmFrame::UpperArm => format!("touch_{s}_upper_arm_site"),
         }
     }
 
@@ -41,6 +49,8 @@ impl ArmFrame {
                 .collect(),
             ArmFrame::Wrist => wrist.chain(hand.mount_zone).collect(),
             ArmFrame::Forearm => std::iter::once("forearm").chain(wrist.take(1)).collect(),
+            // An object under the arm touches the upper arm and, near the elbow, the forearm.
+            ArmFrame::UpperArm => vec!["upper_arm"],
         };
         zones.iter().map(|z| touch_sensor(s, z)).collect()
     }

@@ -31,7 +31,7 @@ pub struct ModelIndex {
     /// Wrist force sensor (sensordata address) and its site, per side.
     wrist_force: [(usize, usize); 2],
     /// The touch zones of each arm frame, per side, in [`ArmFrame::ALL`] order.
-    zones: [[Zone; 3]; 2],
+    zones: [[Zone; 4]; 2],
     /// The torso's touch zones (sensordata address, site), per side.
     torso: [(usize, usize); 2],
     /// The task objects, in the task's order.
@@ -75,11 +75,12 @@ impl ModelIndex {
                 site: sim.site_id(&f.site(side))?,
             })
         };
-        let frames = |side: Side| -> Result<[Zone; 3], SimError> {
+        let frames = |side: Side| -> Result<[Zone; 4], SimError> {
             Ok([
                 zone(side, ArmFrame::Pinch)?,
                 zone(side, ArmFrame::Wrist)?,
                 zone(side, ArmFrame::Forearm)?,
+                zone(side, ArmFrame::UpperArm)?,
             ])
         };
         Ok(ModelIndex {

@@ -271,6 +271,9 @@ impl RobotOptions {
             Step::GripperGrasp(g) => Some(g.arm),
             Step::GripperPlace(p) => Some(p.grasp.arm),
             Step::WristTorsoHold(h) => Some(h.arm),
+            // The other arm's gripper inserts (and takes back) the object.
+            Step::UnderArmHold(h) => Some(h.arm.other()),
+            Step::UnderArmRetrieve { arm, .. } => Some(*arm),
             Step::Arm { arm, .. } => Some(*arm),
             _ => None,
         };
@@ -330,11 +333,21 @@ impl Default for RobotOptions {
 pub fn body_limits(body: RobotBody) -> &'static [Limit] {
     match body {
         RobotBody::G1_29dof => &[],
-        RobotBody::G1_23dof => &[Limit {
-            kind: "wrist_torso_hold",
-            why: "without wrist pitch and yaw its arm cannot lay the wrist over the object \
-                  (the IK ends 52° from the hold's keypoint)",
-        }],
+        RobotBody::G1_23dof => &[
+            Limit {
+                kind: "wrist_torso_hold",
+                why: "without wrist pitch and yaw its arm cannot lay the wrist over the object \
+                      (the IK ends 52° from the hold's keypoint)",
+            },
+            Limit {
+                kind: "under_arm_hold",
+                why: UNDER_ARM_23DOF,
+            },
+            Limit {
+                kind: "under_arm_retrieve",
+                why: UNDER_ARM_23DOF,
+            },
+        ],
     }
 }
 
@@ -352,12 +365,25 @@ pub fn effector_limits(e: EndEffector) -> &'static [Limit] {
     const NO_HAND: &str = "there is no hand to grasp with (use \"robotiq_2f85\" or \"allegro\")";
     const HOLD: &str = "the wrist–torso hold is tuned with the 2F-85 on the wrist: with this \
                         end-effector the box slips out as the robot stands up";
+    const UNDER_ARM: &str = "the under-arm hold's insertion and retrieval grasp a long box's \
+                             end with the 2F-85's jaws closing vertically; no other grasp of it \
+                             is built";
     match e {
         EndEffector::Robotiq2f85 => &[],
-        EndEffector::Allegro => &[Limit {
-            kind: "wrist_torso_hold",
-            why: HOLD,
-        }],
+        EndEffector::Allegro => &[
+            Limit {
+                kind: "wrist_torso_hold",
+                why: HOLD,
+            },
+            Limit {
+                kind: "under_arm_hold",
+                why: UNDER_ARM,
+            },
+            Limit {
+                kind: "under_arm_retrieve",
+                why: UNDER_ARM,
+            },
+        ],
         EndEffector::None => &[
             Limit {
                 kind: "gripper_grasp",
@@ -371,9 +397,21 @@ pub fn effector_limits(e: EndEffector) -> &'static [Limit] {
                 kind: "wrist_torso_hold",
                 why: HOLD,
             },
+            Limit {
+                kind: "under_arm_hold",
+                why: NO_HAND,
+            },
+            Limit {
+                kind: "under_arm_retrieve",
+                why: NO_HAND,
+            },
         ],
     }
 }
+
+/// Why the 23-DoF G1 runs no under-arm hold (see [`body_limits`]).
+const UNDER_ARM_23DOF: &str = "the under-arm hold is built and tested for the 29-DoF G1 only (its \
+                               insertion poses are planned for an arm with wrist pitch and yaw)";
 
 /// `[sim]`
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -423,6 +461,18 @@ pub enum Step {
     GripperPlace(GripperPlace),
     /// Press an object against the torso with the wrist (admittance or position control).
     WristTorsoHold(BodyHold),
+    /// Hold a long object under an arm: the other arm's gripper puts it between the upper arm
+    /// and the torso's side, the arm presses it there (admittance or position control).
+    UnderArmHold(UnderArmHold),
+    /// Take an object out of an under-arm hold with the other arm's gripper (it ends in that
+    /// gripper).
+    UnderArmRetrieve {
+        object: String,
+        /// The gripper that takes it (the holding arm is the other one).
+        arm: Side,
+        /// Grip force per pad (N); default [`UnderArmHold::DEFAULT_GRIP_FORCE`].
+        grip_force: Option<f64>,
+    },
     /// Move the waist to (yaw, roll, pitch) rad over `duration` s (minimum jerk), then hold it.
     Torso {
         yaw: f64,
@@ -551,6 +601,71 @@ impl HoldAt {
         match self {
             HoldAt::Front => "front",
             HoldAt::Side => "side",
+        }
+    }
+}
+
+/// An `under_arm_hold` step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UnderArmHold {
+    pub object: String,
+    /// The holding arm (the other arm's gripper inserts the object).
+    pub arm: Side,
+    pub strategy: Strategy,
+    /// Commanded contact force of the upper arm (N).
+    pub force: f64,
+    /// Admittance virtual mass (kg), damping (N·s/m), stiffness (N/m).
+    pub admittance: [f64; 3],
+    /// Position strategy: how far past first contact the upper arm is driven (m).
+    pub squeeze: f64,
+    /// How far the object travels back under the arm from the pre-insert pose (m).
+    pub insert: f64,
+    /// Grip force per pad of the inserting gripper (N).
+    pub grip_force: f64,
+}
+
+impl UnderArmHold {
+    pub const DEFAULT_FORCE: f64 = 40.0;
+    pub const DEFAULT_ADMITTANCE: [f64; 3] = [2.0, 250.0, 20.0];
+    pub const DEFAULT_SQUEEZE: f64 = 0.03;
+    pub const DEFAULT_INSERT: f64 = 0.15;
+    pub const DEFAULT_GRIP_FORCE: f64 = 40.0;
+    /// The least half length (x) of an under-arm object (m): from under the arm it must reach
+    /// ahead of the chest, where the other gripper holds it.
+    pub const MIN_HALF_LENGTH: f64 = 0.12;
+    /// The largest half length (m): longer, the gripper cannot carry it by one end.
+    pub const MAX_HALF_LENGTH: f64 = 0.25;
+    /// The largest half width (y, m): between the torso's side and the upper arm.
+    pub const MAX_HALF_WIDTH: f64 = 0.025;
+    /// The largest half height (z, m): between the forearm and the shoulder, and inside the
+    /// 2F-85's 85 mm opening.
+    pub const MAX_HALF_HEIGHT: f64 = 0.035;
+
+    /// Why `object` cannot be held under the arm, if it cannot: it must be a box longest
+    /// along its x axis, thin enough to fit between the torso and the upper arm.
+    pub fn object_fits(object: &ObjectSpec) -> Result<(), String> {
+        let Shape::Box { half_size: h } = object.shape else {
+            return Err(format!(
+                "the under-arm hold holds a long box, and `{}` is not a box",
+                object.name
+            ));
+        };
+        let fits = (Self::MIN_HALF_LENGTH..=Self::MAX_HALF_LENGTH).contains(&h[0])
+            && h[1] <= Self::MAX_HALF_WIDTH
+            && h[2] <= Self::MAX_HALF_HEIGHT;
+        if fits {
+            Ok(())
+        } else {
+            Err(format!(
+                "`{}` (half size {:?}) does not fit under the arm: its half size must be \
+                 x in [{}, {}], y ≤ {}, z ≤ {} m (long along x)",
+                object.name,
+                h,
+                Self::MIN_HALF_LENGTH,
+                Self::MAX_HALF_LENGTH,
+                Self::MAX_HALF_WIDTH,
+                Self::MAX_HALF_HEIGHT
+            ))
         }
     }
 }
@@ -721,6 +836,8 @@ impl Step {
             Step::GripperGrasp(_) => "gripper_grasp",
             Step::GripperPlace(_) => "gripper_place",
             Step::WristTorsoHold(_) => "wrist_torso_hold",
+            Step::UnderArmHold(_) => "under_arm_hold",
+            Step::UnderArmRetrieve { .. } => "under_arm_retrieve",
             Step::Torso { .. } => "torso",
             Step::Arm { .. } => "arm",
             Step::Turn { .. } => "turn",
@@ -736,6 +853,8 @@ impl Step {
             Step::GripperGrasp(g) => Some(&g.object),
             Step::GripperPlace(p) => Some(&p.grasp.object),
             Step::WristTorsoHold(h) => Some(&h.object),
+            Step::UnderArmHold(h) => Some(&h.object),
+            Step::UnderArmRetrieve { object, .. } => Some(object),
             Step::Release { object } | Step::Handover { object, .. } => Some(object),
             Step::Wait {
                 until: Some(WaitUntil::Settled { object } | WaitUntil::Contact { object, .. }),
@@ -768,6 +887,8 @@ impl Step {
             Step::GripperGrasp(_) => 6.0,
             Step::GripperPlace(_) => 14.0,
             Step::WristTorsoHold(_) => 7.0,
+            Step::UnderArmHold(_) => 16.0,
+            Step::UnderArmRetrieve { .. } => 9.0,
             Step::Turn {
                 angle_deg,
                 yaw_rate,
@@ -800,6 +921,8 @@ impl Step {
             Step::GripperGrasp(_)
             | Step::GripperPlace(_)
             | Step::WristTorsoHold(_)
+            | Step::UnderArmHold(_)
+            | Step::UnderArmRetrieve { .. }
             | Step::Turn { .. }
             | Step::Release { .. }
             | Step::Handover { .. }

@@ -2,6 +2,7 @@
 
 use crate::{
     Approach, BodyHold, Criterion, GripperGrasp, GripperPlace, HoldAt, Strategy, TargetFrame,
+    UnderArmHold,
 };
 use std::ops::Range;
 use std::path::Path;
@@ -239,6 +240,24 @@ fn document(ctx: &Ctx<'_>, root: &Table<'_, '_>) -> R<TaskFile> {
                         t.child("with"),
                         format!("no prop or object named {}", crate::value::quote(w)),
                         Some(one_of(&names)),
+                    ));
+                }
+                if let Step::UnderArmHold(UnderArmHold { object, .. }) = &s
+                    && let Some(o) = objects.iter().find(|o| &o.name == object)
+                    && let Err(why) = UnderArmHold::object_fits(o)
+                {
+                    let span = t.get("object").map_or(t.span.clone(), |v| v.span());
+                    return Err(ctx.diag(
+                        span,
+                        t.child("object"),
+                        why,
+                        Some(format!(
+                            "an [[objects]] box with half size x in [{}, {}], y ≤ {}, z ≤ {} m",
+                            UnderArmHold::MIN_HALF_LENGTH,
+                            UnderArmHold::MAX_HALF_LENGTH,
+                            UnderArmHold::MAX_HALF_WIDTH,
+                            UnderArmHold::MAX_HALF_HEIGHT
+                        )),
                     ));
                 }
                 if let Some(why) = robot.cannot_run(&s) {
@@ -811,7 +830,110 @@ pub(crate) const STEP_KINDS: &[StepKindDef] = &[
         ],
         parse: step_wrist_torso_hold,
     },
+    StepKindDef {
+        name: "under_arm_hold",
+        keys: &[
+            "kind",
+            "object",
+            "arm",
+            "strategy",
+            "force",
+            "admittance",
+            "squeeze",
+            "insert",
+            "grip_force",
+        ],
+        parse: step_under_arm_hold,
+    },
+    StepKindDef {
+        name: "under_arm_retrieve",
+        keys: &["kind", "object", "arm", "grip_force"],
+        parse: step_under_arm_retrieve,
+    },
 ];
+
+/// `admittance = [M, B, K]`, or `default`.
+fn admittance(ctx: &Ctx<'_>, t: &Table<'_, '_>, default: [f64; 3]) -> R<[f64; 3]> {
+    let adm_allowed = "an array of 3 numbers [M (kg) > 0, B (N·s/m) > 0, K (N/m) ≥ 0]";
+    Ok(t.opt("admittance", |f, v| {
+        let a = numbers::<3>(ctx, f, v, Check::Finite, adm_allowed)?;
+        if a[0] > 0.0 && a[1] > 0.0 && a[2] >= 0.0 {
+            Ok(a)
+        } else {
+            Err(ctx.diag(
+                v.span(),
+                f,
+                format!("invalid admittance {a:?}"),
+                Some(adm_allowed.to_owned()),
+            ))
+        }
+    })?
+    .unwrap_or(default))
+}
+
+/// An optional number in [lo, hi] under `key`; `allowed` says so in the error.
+fn opt_in_range(
+    ctx: &Ctx<'_>,
+    t: &Table<'_, '_>,
+    key: &str,
+    lo: f64,
+    hi: f64,
+    allowed: &str,
+) -> R<Option<f64>> {
+    t.opt(key, |f, v| {
+        crate::value::number_with(ctx, f, v, Check::InRange(lo, hi), Some(allowed))
+    })
+}
+
+fn step_under_arm_hold(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
+    let object = object_ref(ctx, t, objects)?;
+    let arm = arm(ctx, t)?;
+    let strategy = strategy(ctx, t)?;
+    let in_range =
+        |key: &str, lo: f64, hi: f64, allowed: &str| opt_in_range(ctx, t, key, lo, hi, allowed);
+    let force = in_range("force", 1.0, 80.0, "a number in [1, 80] (newtons)")?
+        .unwrap_or(UnderArmHold::DEFAULT_FORCE);
+    let admittance = admittance(ctx, t, UnderArmHold::DEFAULT_ADMITTANCE)?;
+    let squeeze = in_range("squeeze", 0.0, 0.08, "a number in [0, 0.08] (metres)")?
+        .unwrap_or(UnderArmHold::DEFAULT_SQUEEZE);
+    let insert = in_range("insert", 0.02, 0.6, "a number in [0.02, 0.6] (metres)")?
+        .unwrap_or(UnderArmHold::DEFAULT_INSERT);
+    let grip_force = in_range(
+        "grip_force",
+        5.0,
+        80.0,
+        "a number in [5, 80] (newtons per pad)",
+    )?
+    .unwrap_or(UnderArmHold::DEFAULT_GRIP_FORCE);
+    Ok(Step::UnderArmHold(UnderArmHold {
+        object,
+        arm,
+        strategy,
+        force,
+        admittance,
+        squeeze,
+        insert,
+        grip_force,
+    }))
+}
+
+fn step_under_arm_retrieve(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
+    let object = object_ref(ctx, t, objects)?;
+    let arm = arm(ctx, t)?;
+    let grip_force = opt_in_range(
+        ctx,
+        t,
+        "grip_force",
+        5.0,
+        80.0,
+        "a number in [5, 80] (newtons per pad)",
+    )?;
+    Ok(Step::UnderArmRetrieve {
+        object,
+        arm,
+        grip_force,
+    })
+}
 
 fn step_wrist_torso_hold(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
     let object = object_ref(ctx, t, objects)?;
@@ -819,27 +941,9 @@ fn step_wrist_torso_hold(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -
     let strategy = strategy(ctx, t)?;
     let force =
         opt_positive(ctx, t, "force", "a number > 0 (newtons)")?.unwrap_or(BodyHold::DEFAULT_FORCE);
-    let adm_allowed = "an array of 3 numbers [M (kg) > 0, B (N·s/m) > 0, K (N/m) ≥ 0]";
-    let admittance = t
-        .opt("admittance", |f, v| {
-            let a = numbers::<3>(ctx, f, v, Check::Finite, adm_allowed)?;
-            if a[0] > 0.0 && a[1] > 0.0 && a[2] >= 0.0 {
-                Ok(a)
-            } else {
-                Err(ctx.diag(
-                    v.span(),
-                    f,
-                    format!("invalid admittance {a:?}"),
-                    Some(adm_allowed.to_owned()),
-                ))
-            }
-        })?
-        .unwrap_or(BodyHold::DEFAULT_ADMITTANCE);
-    let in_range = |key: &str, lo: f64, hi: f64, allowed: &str| {
-        t.opt(key, |f, v| {
-            crate::value::number_with(ctx, f, v, Check::InRange(lo, hi), Some(allowed))
-        })
-    };
+    let admittance = admittance(ctx, t, BodyHold::DEFAULT_ADMITTANCE)?;
+    let in_range =
+        |key: &str, lo: f64, hi: f64, allowed: &str| opt_in_range(ctx, t, key, lo, hi, allowed);
     let incline = in_range("incline", 0.0, 0.5, "a number in [0, 0.5] (rad)")?
         .unwrap_or(BodyHold::DEFAULT_INCLINE);
     let press_above = in_range(

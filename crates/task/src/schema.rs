@@ -65,12 +65,13 @@ fn key_type(section: &str, key: &str) -> Option<Value> {
         (
             _,
             "timestep" | "log_rate_hz" | "mass" | "wall" | "duration" | "distance" | "timeout"
-            | "grip_force" | "tolerance" | "force",
+            | "grip_force" | "tolerance" | "force" | "insert",
         ) => positive(),
         (
             _,
             "base_yaw_deg" | "yaw_deg" | "height" | "vx" | "vy" | "yaw_rate" | "incline"
-            | "press_above" | "yaw" | "roll" | "pitch" | "angle_deg" | "max_tilt_deg" | "elbow_out",
+            | "press_above" | "yaw" | "roll" | "pitch" | "angle_deg" | "max_tilt_deg" | "elbow_out"
+            | "squeeze",
         ) => num(),
         ("steps", k) if crate::ARM_JOINT_KEYS.contains(&k) => {
             json!({"type": "number", "minimum": -3.2, "maximum": 3.2})
@@ -91,7 +92,10 @@ fn key_type(section: &str, key: &str) -> Option<Value> {
 fn required(section: &str, kind: &str) -> &'static [&'static str] {
     match (section, kind) {
         ("steps", "hold" | "stand" | "wait") => &["duration"],
-        ("steps", "gripper_grasp" | "wrist_torso_hold") => &["object", "arm"],
+        (
+            "steps",
+            "gripper_grasp" | "wrist_torso_hold" | "under_arm_hold" | "under_arm_retrieve",
+        ) => &["object", "arm"],
         ("steps", "gripper_place") => &["object", "arm", "target"],
         ("steps", "turn") => &["angle_deg"],
         ("steps", "release" | "handover") => &["object"],

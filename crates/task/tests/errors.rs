@@ -855,3 +855,88 @@ fn a_wait_until_contact_names_a_prop_or_an_object() {
     let d = err(&src);
     check(&d, "steps[1].with", 18, 8, &["until = \"contact\""]);
 }
+
+/// A long box that fits under the arm, 6 lines.
+fn long_box(name: &str, size: &str) -> String {
+    format!(
+        "[[objects]]\nname = \"{name}\"\nshape = \"box\"\nsize = {size}\nmass = 0.5\npos = [0.2, 0.0, 0.93]\n"
+    )
+}
+
+#[test]
+fn an_under_arm_hold_needs_a_long_thin_box_and_names_its_sizes() {
+    // HEAD 6 lines, the object 6 and a blank: the step's header is line 14, `object` line 16.
+    let hold = "[[steps]]\nkind = \"under_arm_hold\"\nobject = \"b\"\narm = \"right\"\n";
+    // A compact box does not reach ahead of the chest from under the arm.
+    let d = err(&format!(
+        "{HEAD}{}\n{hold}",
+        long_box("b", "[0.05, 0.015, 0.025]")
+    ));
+    check(
+        &d,
+        "steps[1].object",
+        16,
+        10,
+        &["box", "x in [0.12, 0.25]", "y ≤ 0.025"],
+    );
+    assert!(d.message.contains("does not fit under the arm"), "{d}");
+    // Too tall for the gap between the forearm and the shoulder.
+    let d = err(&format!(
+        "{HEAD}{}\n{hold}",
+        long_box("b", "[0.12, 0.015, 0.05]")
+    ));
+    check(&d, "steps[1].object", 16, 10, &["z ≤ 0.035"]);
+    // A bottle is not a box.
+    let d = err(&format!(
+        "{HEAD}[[objects]]\nname = \"b\"\nshape = \"bottle\"\nsize = [0.03, 0.08]\nmass = 0.3\npos = [0.2, 0.0, 0.9]\n\n{hold}"
+    ));
+    assert_eq!(d.field, "steps[1].object", "{d}");
+    assert!(d.message.contains("not a box"), "{d}");
+    // A long thin box parses, with the defaults.
+    let ok = format!("{HEAD}{}\n{hold}", long_box("b", "[0.12, 0.015, 0.025]"));
+    let t = parse_task_str(&ok, Path::new("tasks/ok.toml")).expect("a long box fits");
+    match &t.steps[1] {
+        wbhold_task::Step::UnderArmHold(h) => {
+            assert_eq!(h.arm, wbhold_task::Side::Right);
+            assert_eq!(h.force, wbhold_task::UnderArmHold::DEFAULT_FORCE);
+            assert_eq!(h.insert, wbhold_task::UnderArmHold::DEFAULT_INSERT);
+        }
+        s => panic!("parsed {s:?}"),
+    }
+}
+
+#[test]
+fn under_arm_values_out_of_range_name_the_field_and_the_range() {
+    let pre = format!(
+        "{HEAD}{}\n[[steps]]\nkind = \"under_arm_hold\"\nobject = \"b\"\narm = \"left\"\n",
+        long_box("b", "[0.12, 0.015, 0.025]")
+    );
+    let d = err(&format!("{pre}force = 200.0\n"));
+    check(&d, "steps[1].force", 18, 9, &["[1, 80]"]);
+    let d = err(&format!("{pre}insert = 1.0\n"));
+    check(&d, "steps[1].insert", 18, 10, &["[0.02, 0.6]"]);
+    let d = err(&format!("{pre}incline = 0.1\n"));
+    check(&d, "steps[1].incline", 18, 1, &["insert", "squeeze"]);
+    // The retrieval names its object and arm; an unknown arm lists the allowed ones.
+    let d = err(&format!(
+        "{HEAD}{}\n[[steps]]\nkind = \"under_arm_retrieve\"\nobject = \"b\"\narm = \"up\"\n",
+        long_box("b", "[0.12, 0.015, 0.025]")
+    ));
+    check(&d, "steps[1].arm", 17, 7, &["\"left\"", "\"right\""]);
+    let d = err(&format!(
+        "{HEAD}{}\n[[steps]]\nkind = \"under_arm_retrieve\"\nobject = \"b\"\n",
+        long_box("b", "[0.12, 0.015, 0.025]")
+    ));
+    assert_eq!(d.field, "steps[1].arm", "{d}");
+}
+
+#[test]
+fn an_under_arm_hold_needs_a_gripper_on_the_inserting_arm() {
+    let src = format!(
+        "[task]\nname = \"t\"\n[robot]\nleft_end_effector = \"none\"\n\n[[steps]]\nkind = \"hold\"\nduration = 1.0\n{}\n[[steps]]\nkind = \"under_arm_hold\"\nobject = \"b\"\narm = \"right\"\n",
+        long_box("b", "[0.12, 0.015, 0.025]")
+    );
+    let d = err(&src);
+    assert_eq!(d.field, "steps[1].kind", "{d}");
+    assert!(d.message.contains("left arm's end-effector"), "{d}");
+}

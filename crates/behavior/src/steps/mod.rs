@@ -13,6 +13,7 @@ pub mod stand;
 pub mod still;
 pub mod torso;
 pub mod turn;
+pub mod under_arm;
 pub mod wait;
 pub mod walk;
 pub mod walk_to;
@@ -62,6 +63,14 @@ pub fn behavior(step: &Step) -> Box<dyn Behavior> {
         Step::WristTorsoHold(h) => Box::new(wrist_torso::WristTorso::new(
             wrist_torso::HoldParams::of_step(h),
         )),
+        Step::UnderArmHold(h) => Box::new(under_arm::UnderArm::new(
+            under_arm::UnderArmParams::of_step(h),
+        )),
+        Step::UnderArmRetrieve {
+            object,
+            arm,
+            grip_force,
+        } => Box::new(under_arm::Retrieve::new(object, *arm, *grip_force)),
     }
 }
 

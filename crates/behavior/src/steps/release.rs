@@ -1,6 +1,7 @@
 //! `release`: let go of a held object — a gripper opens; a body hold's wrist backs off the
 //! torso — then the arm goes home unless it still holds something else.
 use super::grasp::object_info;
+use super::under_arm::PreHold;
 use crate::behavior::{Behavior, HoldChange, StartError};
 use crate::failure::{Failure, FailureKind};
 use crate::holds::{HoldKind, Holds};
@@ -40,6 +41,22 @@ pub fn release(robot: &mut Robot, object: &str, holds: &Holds) -> Result<Vec<Sta
             rate: Some(2.0),
             wait: GripWait::Time(0.8),
         });
+    } else if h.kind == HoldKind::UnderArm {
+        // The arm opens: it abducts and the forearm drops away; the object falls free.
+        let open = PreHold::DEFAULT.joints(side);
+        stages.push(Stage::Joints {
+            name: "open the arm",
+            side,
+            q: Box::new(move |r: &Robot| {
+                let mut q = r.arm_reference(side);
+                q[1] = open[1];
+                q[3] = open[3];
+                q
+            }),
+            duration: 0.8,
+            stop_when: None,
+        });
+        stages.push(Stage::Wait(0.5));
     } else {
         // A body hold opens first: the wrist backs away from the torso (horizontally), so the
         // object drops free instead of being swept along by the arm on its way home (with the
