@@ -212,9 +212,10 @@ struct HoldWalkArgs {
     /// Run only shard K of N (1-based): the jobs with index i % N == K-1.
     #[arg(long)]
     shard: Option<String>,
-    /// Task file with the scene, the hold step and a walk after it.
-    #[arg(long, default_value = "tasks/hold_walk.toml")]
-    task: PathBuf,
+    /// Task file with the scene, the hold step and a walk after it, for every hold (default:
+    /// tasks/hold_walk.toml for wrist_torso, tasks/under_arm_walk.toml for under_arm).
+    #[arg(long)]
+    task: Option<PathBuf>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -522,7 +523,7 @@ fn real_main() -> Result<bool> {
             which: Experiment::HoldWalk(a),
         } => {
             let strategies = parse_strategies(&a.strategy)?;
-            let holds = a
+            let holds: Vec<wbhold_behavior::HoldKind> = a
                 .hold
                 .iter()
                 .map(|h| {
@@ -532,7 +533,19 @@ fn real_main() -> Result<bool> {
                 })
                 .collect::<Result<_>>()?;
             let shard = parse_shard(a.shard.as_deref())?;
-            let task = wbhold_task::parse_task_file(&a.task)?;
+            let tasks = holds
+                .iter()
+                .map(|&hold| {
+                    let path = a.task.clone().unwrap_or_else(|| {
+                        PathBuf::from(wbhold::experiments::hold_walk::default_task(hold))
+                    });
+                    Ok(wbhold::experiments::hold_walk::HoldTask {
+                        hold,
+                        task: wbhold_task::parse_task_file(&path)?,
+                        name: path.display().to_string(),
+                    })
+                })
+                .collect::<Result<Vec<_>>>()?;
             let opts = wbhold::experiments::hold_walk::HoldWalkOptions {
                 holds,
                 weights_g: a.weights,
@@ -546,8 +559,7 @@ fn real_main() -> Result<bool> {
                 fig7_weight_g: a.fig7_weight,
             };
             let wall = std::time::Instant::now();
-            let name = a.task.display().to_string();
-            let res = wbhold::experiments::hold_walk::hold_walk(&task, &name, &opts, &a.out)?;
+            let res = wbhold::experiments::hold_walk::hold_walk(&tasks, &opts, &a.out)?;
             print_report("hold-walk", &a.out);
             println!(
                 "hold-walk: {} trials in {:.0} s wall",

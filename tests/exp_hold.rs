@@ -2,8 +2,11 @@
 //! strategies, Fig. 7's data, sharding + merging (physics; run in release).
 mod common;
 use std::sync::OnceLock;
-use wbhold::experiments::hold_walk::{HoldWalkOptions, HoldWalkResults, hold_walk, merge};
+use wbhold::experiments::hold_walk::{
+    HoldTask, HoldWalkOptions, HoldWalkResults, hold_walk, merge,
+};
 use wbhold::experiments::shard::Shard;
+use wbhold_behavior::HoldKind;
 use wbhold_task::Strategy;
 
 /// The distance cap of the short sweep (m).
@@ -19,7 +22,11 @@ struct Sweep {
 fn sweep() -> &'static Sweep {
     static SWEEP: OnceLock<Sweep> = OnceLock::new();
     SWEEP.get_or_init(|| {
-        let task = common::load_task("hold_walk.toml");
+        let tasks = [HoldTask {
+            hold: HoldKind::WristTorso,
+            task: common::load_task("hold_walk.toml"),
+            name: "hold_walk.toml".into(),
+        }];
         let opts = HoldWalkOptions {
             weights_g: vec![500],
             strategies: vec![Strategy::Force, Strategy::Position],
@@ -28,12 +35,11 @@ fn sweep() -> &'static Sweep {
             ..HoldWalkOptions::default()
         };
         let whole_dir = common::scratch("hw_whole");
-        let whole = hold_walk(&task, "hold_walk.toml", &opts, &whole_dir).expect("whole run");
+        let whole = hold_walk(&tasks, &opts, &whole_dir).expect("whole run");
         let shard_dirs = [1, 2].map(|k| {
             let dir = common::scratch(&format!("hw_shard{k}"));
             let part = hold_walk(
-                &task,
-                "hold_walk.toml",
+                &tasks,
                 &HoldWalkOptions {
                     threads: 1,
                     shard: Some(Shard { k, n: 2 }),
@@ -115,7 +121,7 @@ fn the_force_strategy_regulates_the_wrist_force_near_its_command_while_walking()
     // Fig. 7's data and plot.
     let csv = std::fs::read_to_string(s.whole_dir.join("fig7.csv")).expect("fig7.csv");
     assert!(csv.lines().count() > 100);
-    assert!(csv.contains(",force") && csv.contains(",position"));
+    assert!(csv.contains(",wrist_torso force") && csv.contains(",wrist_torso position"));
     let png = std::fs::metadata(s.whole_dir.join("fig7.png")).expect("fig7.png");
     assert!(png.len() > 1000);
 }

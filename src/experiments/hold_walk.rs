@@ -3,7 +3,8 @@
 //! and strategy. Trials run in parallel (rayon), split over machines with `--shard K/N`, joined
 //! by `wbhold report merge`.
 //!
-//! A trial runs the task file's steps (default `tasks/hold_walk.toml`) with the sequencer and its
+//! A trial runs its hold's task file's steps (by default `tasks/hold_walk.toml` for the
+//! wrist–torso hold, `tasks/under_arm_walk.toml` for the under-arm hold) with the sequencer and its
 //! hold monitor, on a fresh [`Robot`]: the object's mass set to the weight, its start position
 //! jittered by up to [`JITTER`] in x and y (seeded, paired across conditions), the hold step's
 //! strategy (and, if given, force) set, and the task's last `walk` step turned into a walk of the
@@ -26,7 +27,7 @@ use wbhold_sim::{Assets, Side};
 use wbhold_task::{Step, Strategy, TaskFile, WalkUntil};
 
 pub const EXPERIMENT: &str = "hold-walk";
-pub const FORMAT: u32 = 1;
+pub const FORMAT: u32 = 2;
 /// Largest offset (m) of the object's start position in x and y.
 pub const JITTER: f64 = 0.004;
 /// Force-series sampling period (s) kept per trial (Fig. 7).
@@ -79,6 +80,23 @@ impl Default for HoldWalkOptions {
     }
 }
 
+/// The task file a hold is measured with unless `--task` names one.
+pub fn default_task(h: HoldKind) -> &'static str {
+    match h {
+        HoldKind::UnderArm => "tasks/under_arm_walk.toml",
+        _ => "tasks/hold_walk.toml",
+    }
+}
+
+/// A hold and the task it is measured with.
+#[derive(Debug, Clone)]
+pub struct HoldTask {
+    pub hold: HoldKind,
+    pub task: TaskFile,
+    /// The task file's path, for the report.
+    pub name: String,
+}
+
 /// The command-line name of a hold.
 pub fn hold_name(h: HoldKind) -> &'static str {
     h.name()
@@ -102,11 +120,19 @@ pub struct ConfigRecord {
     pub distance_m: f64,
     pub force_n: Option<f64>,
     pub seed: u64,
+    /// The task of each hold, in `holds` order.
+    pub tasks: Vec<TaskRecord>,
+    pub jitter_m: f64,
+    pub fig7_weight_g: Option<u32>,
+}
+
+/// The task file a hold was measured with.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TaskRecord {
+    pub hold: String,
     pub task: String,
     /// Hash of the task file's parsed content.
     pub fingerprint: String,
-    pub jitter_m: f64,
-    pub fig7_weight_g: Option<u32>,
 }
 
 /// One trial.
@@ -205,29 +231,30 @@ struct Setup {
 
 fn setup(task: &TaskFile, hold: HoldKind) -> Result<Setup, ExperimentError> {
     let unsupported = |m: String| ExperimentError::Task(format!("task `{}`: {m}", task.task.name));
-    let (hold_step, object, side) = match hold {
-        HoldKind::WristTorso => task
-            .steps
-            .iter()
-            .enumerate()
-            .find_map(|(i, s)| match s {
-                Step::WristTorsoHold(h) => Some((i, h.object.clone(), h.arm)),
-                _ => None,
-            })
-            .ok_or_else(|| {
-                unsupported(
-                    "no wrist_torso_hold step: the experiment holds with it (see \
-                     tasks/hold_walk.toml)"
-                        .into(),
-                )
-            })?,
-        other => {
-            return Err(ExperimentError::Task(format!(
-                "the {} hold is not implemented yet, so it cannot be measured",
-                other.label()
-            )));
-        }
-    };
+    let found = task
+        .steps
+        .iter()
+        .enumerate()
+        .find_map(|(i, s)| match (hold, s) {
+            (HoldKind::WristTorso, Step::WristTorsoHold(h)) => Some((i, h.object.clone(), h.arm)),
+            (HoldKind::UnderArm, Step::UnderArmHold(h)) => Some((i, h.object.clone(), h.arm)),
+            _ => None,
+        });
+    let (hold_step, object, side) = found.ok_or_else(|| {
+        unsupported(format!(
+            "no {} step: the experiment holds with it (see {})",
+            match hold {
+                HoldKind::UnderArm => "under_arm_hold",
+                _ => "wrist_torso_hold",
+            },
+            default_task(hold)
+        ))
+    })?;
+    if hold == HoldKind::Gripper {
+        return Err(ExperimentError::Options(
+            "hold-walk measures body holds: wrist_torso, under_arm".into(),
+        ));
+    }
     let walk_step = task
         .steps
         .iter()
@@ -260,11 +287,20 @@ fn trial_task(base: &TaskFile, s: &Setup, c: &ConfigRecord, job: &Job) -> TaskFi
         [p[1] - JITTER, p[1] + JITTER],
     );
     o.pos = [xy[0], xy[1], p[2]];
-    if let Step::WristTorsoHold(h) = &mut task.steps[s.hold_step] {
-        h.strategy = job.strategy;
-        if let Some(f) = c.force_n {
-            h.force = f;
+    match &mut task.steps[s.hold_step] {
+        Step::WristTorsoHold(h) => {
+            h.strategy = job.strategy;
+            if let Some(f) = c.force_n {
+                h.force = f;
+            }
         }
+        Step::UnderArmHold(h) => {
+            h.strategy = job.strategy;
+            if let Some(f) = c.force_n {
+                h.force = f;
+            }
+        }
+        _ => {}
     }
     if let Step::Walk(w) = &mut task.steps[s.walk_step] {
         w.until = WalkUntil::Distance(c.distance_m);
@@ -336,9 +372,14 @@ impl Driver for Trial<'_> {
         events: &mut dyn EventSink,
         why: &StopReason,
     ) -> Result<(), RunError> {
+        let during = self
+            .seq
+            .current()
+            .map(|i| format!(" in step {i}"))
+            .unwrap_or_default();
         self.rec.reason = Some(match why {
-            StopReason::Fell => "the robot fell".to_string(),
-            other => other.label(),
+            StopReason::Fell => format!("the robot fell{during}"),
+            other => format!("{}{during}", other.label()),
         });
         Driver::abort(&mut self.seq, robot, events, why)
     }
@@ -458,17 +499,33 @@ fn validate(o: &HoldWalkOptions) -> Result<(), ExperimentError> {
 
 /// Runs the experiment (or one shard of it) and writes its report to `out`.
 pub fn hold_walk(
-    task: &TaskFile,
-    task_name: &str,
+    tasks: &[HoldTask],
     o: &HoldWalkOptions,
     out: &Path,
 ) -> Result<HoldWalkResults, ExperimentError> {
     validate(o)?;
-    let setups: Vec<(HoldKind, Setup)> = o
+    let setups: Vec<(HoldKind, &TaskFile, Setup)> = o
         .holds
         .iter()
-        .map(|&h| Ok((h, setup(task, h)?)))
+        .map(|&h| {
+            let t = tasks.iter().find(|t| t.hold == h).ok_or_else(|| {
+                ExperimentError::Options(format!("no task for the {} hold", h.label()))
+            })?;
+            Ok((h, &t.task, setup(&t.task, h)?))
+        })
         .collect::<Result<_, ExperimentError>>()?;
+    let task_records = o
+        .holds
+        .iter()
+        .filter_map(|&h| tasks.iter().find(|t| t.hold == h))
+        .map(|t| {
+            Ok(TaskRecord {
+                hold: hold_name(t.hold).into(),
+                task: t.name.clone(),
+                fingerprint: task_fingerprint(&t.task)?,
+            })
+        })
+        .collect::<Result<Vec<_>, ExperimentError>>()?;
     let config = ConfigRecord {
         holds: o.holds.iter().map(|&h| hold_name(h).into()).collect(),
         weights_g: o.weights_g.clone(),
@@ -477,8 +534,7 @@ pub fn hold_walk(
         distance_m: o.distance_m,
         force_n: o.force,
         seed: o.seed,
-        task: task_name.into(),
-        fingerprint: task_fingerprint(task)?,
+        tasks: task_records,
         jitter_m: JITTER,
         fig7_weight_g: o.fig7_weight_g,
     };
@@ -494,10 +550,10 @@ pub fn hold_walk(
         &mine,
         o.threads,
         |job| -> Result<TrialRecord, ExperimentError> {
-            let s = setups
+            let (task, s) = setups
                 .iter()
-                .find(|(h, _)| *h == job.hold)
-                .map(|(_, s)| s)
+                .find(|(h, _, _)| *h == job.hold)
+                .map(|(_, t, s)| (*t, s))
                 .ok_or_else(|| ExperimentError::Options("hold without a setup".into()))?;
             Ok(run_trial(&assets, task, s, &config, job)?)
         },
@@ -694,13 +750,17 @@ fn write_report(report: &Report, res: &HoldWalkResults) -> Result<(), Experiment
     md.push_str(&format!(
         "\nDistance walked (HOMIE, forward) with the object held, until it dropped or {:.0} m \
          (\"{:.0}+\"); mean of {} trial(s) per cell, the object's start jittered ±{:.0} mm \
-         (seed {}). Task `{}`; press force {}.\n",
+         (seed {}). Tasks: {}; press force {}.\n",
         c.distance_m,
         c.distance_m,
         c.trials,
         c.jitter_m * 1e3,
         c.seed,
-        c.task,
+        c.tasks
+            .iter()
+            .map(|t| format!("{} `{}`", t.hold, t.task))
+            .collect::<Vec<_>>()
+            .join(", "),
         c.force_n
             .map_or("as in the task".into(), |f| format!("{f} N"))
     ));
@@ -752,39 +812,36 @@ fn write_fig7(report: &Report, res: &HoldWalkResults) -> Result<(), ExperimentEr
     let Some(weight) = weight else {
         return Ok(());
     };
-    let Some(hold) = c.holds.first() else {
-        return Ok(());
-    };
     let mut lines = Vec::new();
-    for s in &c.strategies {
-        if let Some(t) = res
-            .trials
-            .iter()
-            .find(|t| &t.hold == hold && &t.strategy == s && t.weight_g == weight && t.trial == 0)
-        {
-            for p in &t.series {
-                lines.push(vec![
-                    format!("{:.3}", p[0]),
-                    format!("{:.3}", p[1]),
-                    s.clone(),
-                ]);
+    for hold in &c.holds {
+        for s in &c.strategies {
+            if let Some(t) = res.trials.iter().find(|t| {
+                &t.hold == hold && &t.strategy == s && t.weight_g == weight && t.trial == 0
+            }) {
+                for p in &t.series {
+                    lines.push(vec![
+                        format!("{:.3}", p[0]),
+                        format!("{:.3}", p[1]),
+                        format!("{hold} {s}"),
+                    ]);
+                }
             }
         }
     }
     if lines.is_empty() {
         return Ok(());
     }
-    report.write_csv("fig7.csv", &["time_s", "force_n", "strategy"], &lines)?;
-    let title = format!("{hold} hold, {weight} g: contact force from the hold's start");
+    report.write_csv("fig7.csv", &["time_s", "force_n", "hold_strategy"], &lines)?;
+    let title = format!("{weight} g: contact force of the holding zone from the hold's start");
     report.plot(&PlotSpec {
         csv: "fig7.csv",
         png: "fig7.png",
         x: "time_s",
         y: &["force_n"],
-        group: Some("strategy"),
+        group: Some("hold_strategy"),
         title: &title,
         xlabel: "time since the hold step began (s)",
-        ylabel: "wrist contact force, 0.2 s low-pass (N)",
+        ylabel: "wrist / upper-arm contact force, 0.2 s low-pass (N)",
         equal: false,
     })?;
     Ok(())
