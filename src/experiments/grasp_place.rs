@@ -363,6 +363,7 @@ impl Driver for Trial<'_> {
                             grasp: self.grasp.clone().unwrap_or_else(|| self.grasp_params()),
                             target: robot.target_in_world(place.frame, place.target),
                             tolerance: place.tolerance,
+                            level: place.level,
                         };
                         match gripper_place(robot, &params) {
                             Ok(stages) => {

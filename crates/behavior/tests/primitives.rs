@@ -3,9 +3,10 @@ mod common;
 use wbhold_behavior::holds::check_gripper_hold;
 use wbhold_behavior::steps::grasp::{GraspParams, gripper_grasp};
 use wbhold_behavior::steps::place::{PlaceParams, gripper_place};
-use wbhold_behavior::{FailureKind, StageMachine, Status};
-use wbhold_kin::frames::yaw_of_quat;
+use wbhold_behavior::{FailureKind, Stage, StageMachine, Status};
+use wbhold_kin::frames::{mat_mul, tilt_deg, yaw_of_quat};
 use wbhold_robot::Robot;
+use wbhold_robot::{ArmFrame, Keypoint};
 use wbhold_sim::Side;
 use wbhold_task::Strategy;
 
@@ -20,6 +21,7 @@ fn gripper_place_moves_a_bottle_in_front_of_the_torso() {
             grasp: GraspParams::new("bottle", Side::Left, strategy),
             target: [0.36, 0.10, 0.74],
             tolerance: 0.03,
+            level: false,
         };
         let stages = gripper_place(&mut world, &p).unwrap();
         let mut place = StageMachine::new(stages);
@@ -102,4 +104,82 @@ fn a_grasped_bottle_is_still_held_after_turning_and_walking_five_metres() {
     );
     check_gripper_hold(&world, Side::Left, body).expect("still in the gripper");
     assert!(world.sim().xpos(body)[2] > 0.6, "carried, not dragged");
+}
+
+/// Grasps the scene's bottle with the left gripper, then turns the gripper `tilt` rad about the
+/// world's x axis (along its approach) at the pinch point: the bottle tilts with it, in the
+/// jaws.
+fn grasp_and_tilt(task: &wbhold_task::TaskFile, tilt: f64) -> Robot {
+    let mut world = common::settled(task, 500);
+    let mut params = GraspParams::new("bottle", Side::Left, Strategy::Force);
+    params.lift = 0.1;
+    let stages = gripper_grasp(&mut world, &params).unwrap();
+    let mut grasp = StageMachine::new(stages);
+    assert_eq!(common::drive(&mut world, &mut grasp, 10.0), Status::Done);
+    let tilt_stage = Stage::Move {
+        name: "tilt",
+        side: Side::Left,
+        keypoint: Box::new(move |r: &Robot| {
+            let site = r.zone_site(Side::Left, ArmFrame::Pinch);
+            let (sn, cs) = tilt.sin_cos();
+            let about_x = [1.0, 0.0, 0.0, 0.0, cs, -sn, 0.0, sn, cs];
+            let rot = mat_mul(&about_x, &r.sim().site_xmat(site));
+            Ok(Keypoint {
+                frame: ArmFrame::Pinch,
+                pose: wbhold_kin::Pose {
+                    pos: r.sim().site_xpos(site),
+                    rot,
+                },
+                orientation_cost: 1.0,
+                duration: 1.0,
+            })
+        }),
+        tolerance: 0.01,
+        settle: 0.3,
+        stop_when: None,
+    };
+    let mut m = StageMachine::new(vec![tilt_stage]);
+    assert_eq!(common::drive(&mut world, &mut m, 5.0), Status::Done);
+    world
+}
+
+#[test]
+fn a_bottle_tilted_in_the_jaws_is_set_down_upright_when_the_place_levels_it() {
+    let task = wbhold_task::parse_task_str(SCENE, std::path::Path::new("grasp.toml")).unwrap();
+    let mut ends = Vec::new();
+    for level in [false, true] {
+        let mut world = grasp_and_tilt(&task, 0.35);
+        let body = world.objects()[0].body;
+        let held = tilt_deg(world.sim().xquat(body));
+        assert!(held > 12.0, "the bottle tilts {held:.1}° in the jaws");
+        let p = PlaceParams {
+            grasp: GraspParams::new("bottle", Side::Left, Strategy::Force),
+            target: [0.36, 0.10, 0.74],
+            tolerance: 0.03,
+            level,
+        };
+        let mut place = StageMachine::new(gripper_place(&mut world, &p).unwrap());
+        let r = common::drive(&mut world, &mut place, 20.0);
+        let tilt = tilt_deg(world.sim().xquat(body));
+        let c = world.sim().xpos(body);
+        let off = (c[0] - p.target[0]).hypot(c[1] - p.target[1]);
+        eprintln!("level {level}: held at {held:.1}°, {r:?}, ends at {tilt:.1}°, {off:.3} m off");
+        ends.push((r, tilt, off));
+    }
+    let (plain, levelled) = (&ends[0], &ends[1]);
+    // Levelled first, it is set down standing, where it was meant to go: the place's own check
+    // (upright within 10°, within 3 cm) passes.
+    assert_eq!(levelled.0, Status::Done, "levelled: {levelled:?}");
+    assert!(
+        levelled.1 < 5.0,
+        "levelled, it ends {:.1}° from upright",
+        levelled.1
+    );
+    // Set down as held, it lands on its edge and topples or slides: further off.
+    assert!(
+        plain.2 > levelled.2 + 0.01,
+        "set down tilted it ends {:.3} m off, levelled {:.3} m",
+        plain.2,
+        levelled.2
+    );
 }

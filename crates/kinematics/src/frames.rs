@@ -6,6 +6,8 @@
 //! Every other crate takes these from here, so a yaw or a heading transform is computed one way
 //! (and rounds one way) wherever it is needed.
 
+use nalgebra::{Rotation3, Unit, Vector3};
+
 /// Yaw (rad) of an orientation quaternion: the heading of its x axis in the world's x–y plane.
 pub fn yaw_of_quat(q: [f64; 4]) -> f64 {
     (2.0 * (q[0] * q[3] + q[1] * q[2])).atan2(1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
@@ -85,7 +87,6 @@ pub fn quat_mul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
     ]
 }
 
-/// The conjugate (the inverse of a unit quaternion).
 /// The x axis of the frame a unit quaternion `[w, x, y, z]` rotates to (the rotation matrix's
 /// first column).
 pub fn quat_x_axis(q: [f64; 4]) -> [f64; 3] {
@@ -97,6 +98,18 @@ pub fn quat_x_axis(q: [f64; 4]) -> [f64; 3] {
     ]
 }
 
+/// The z axis of the frame a unit quaternion `[w, x, y, z]` rotates to (the rotation matrix's
+/// third column).
+pub fn quat_z_axis(q: [f64; 4]) -> [f64; 3] {
+    let [w, x, y, z] = q;
+    [
+        2.0 * (x * z + w * y),
+        2.0 * (y * z - w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    ]
+}
+
+/// The conjugate (the inverse of a unit quaternion).
 pub fn quat_conj(q: [f64; 4]) -> [f64; 4] {
     [q[0], -q[1], -q[2], -q[3]]
 }
@@ -120,6 +133,27 @@ pub fn rot_y(pitch: f64) -> [f64; 9] {
 }
 
 /// Row-major product a·b.
+/// The smallest rotation (row-major matrix) that turns direction `a` into direction `b`
+/// (both non-zero; anti-parallel directions turn about an axis perpendicular to `a`).
+pub fn rotation_between(a: [f64; 3], b: [f64; 3]) -> [f64; 9] {
+    let (a, b) = (Vector3::from(a), Vector3::from(b));
+    let r = Rotation3::rotation_between(&a, &b).unwrap_or_else(|| {
+        let perp = if a.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
+        Rotation3::from_axis_angle(&Unit::new_normalize(a.cross(&perp)), std::f64::consts::PI)
+    });
+    let m = r.matrix();
+    std::array::from_fn(|k| m[(k / 3, k % 3)])
+}
+
+/// `m · v` for a row-major 3 × 3 matrix.
+pub fn mat_vec(m: &[f64; 9], v: [f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|i| m[3 * i] * v[0] + m[3 * i + 1] * v[1] + m[3 * i + 2] * v[2])
+}
+
 pub fn mat_mul(a: &[f64; 9], b: &[f64; 9]) -> [f64; 9] {
     std::array::from_fn(|i| {
         let (r, c) = (i / 3, i % 3);
@@ -231,5 +265,41 @@ mod tests {
     #[test]
     fn distance_is_euclidean() {
         assert!((distance([0.0; 3], [3.0, 4.0, 12.0]) - 13.0).abs() < EPS);
+    }
+
+    #[test]
+    fn quaternion_axes_are_the_matrix_columns() {
+        let q = quat_from_mat(&mat_mul(&rot_z(0.7), &rot_y(-0.4)));
+        let m = mat_from_quat(q);
+        assert!(close(&quat_x_axis(q), &[m[0], m[3], m[6]], 1e-12));
+        assert!(close(&quat_z_axis(q), &[m[2], m[5], m[8]], 1e-12));
+    }
+
+    #[test]
+    fn rotation_between_turns_one_direction_into_the_other() {
+        let up = [0.0, 0.0, 1.0];
+        let dirs: [[f64; 3]; 5] = [
+            [0.3, -0.2, 0.9],
+            [1.0, 0.0, 0.0],
+            [0.0, 0.1, -1.0],
+            [0.0, 0.0, -1.0],
+            up,
+        ];
+        for a in dirs {
+            let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+            let a = a.map(|v| v / n);
+            let r = rotation_between(a, up);
+            assert!(close(&mat_vec(&r, a), &up, 1e-9), "{a:?}");
+            // A rotation: orthonormal, determinant 1.
+            let rt: [f64; 9] = std::array::from_fn(|k| r[3 * (k % 3) + k / 3]);
+            assert!(close(&mat_mul(&r, &rt), &rot_z(0.0), 1e-9));
+            let det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6])
+                + r[2] * (r[3] * r[7] - r[4] * r[6]);
+            assert!((det - 1.0).abs() < 1e-9);
+        }
+        // The smallest rotation: a tilt of 0.3 rad about x is undone by 0.3 rad about x.
+        let tilted = [0.0, -(0.3f64).sin(), 0.3f64.cos()];
+        let r = rotation_between(tilted, up);
+        assert!(close(&mat_vec(&r, [1.0, 0.0, 0.0]), &[1.0, 0.0, 0.0], 1e-9));
     }
 }

@@ -711,6 +711,9 @@ pub struct GripperPlace {
     pub frame: TargetFrame,
     /// Horizontal tolerance of the placement (m).
     pub tolerance: f64,
+    /// Turn the gripper first so that the object's z axis stands vertical (an object that
+    /// tilted in the jaws is set down upright).
+    pub level: bool,
 }
 
 impl GripperPlace {

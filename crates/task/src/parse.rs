@@ -810,6 +810,7 @@ pub(crate) const STEP_KINDS: &[StepKindDef] = &[
             "target",
             "frame",
             "tolerance",
+            "level",
         ],
         parse: step_gripper_place,
     },
@@ -1078,11 +1079,13 @@ fn step_gripper_place(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R
         .unwrap_or_default();
     let tolerance = opt_positive(ctx, t, "tolerance", "a number > 0 (metres)")?
         .unwrap_or(GripperPlace::DEFAULT_TOLERANCE);
+    let level = boolean(ctx, t, "level")?.unwrap_or(false);
     Ok(Step::GripperPlace(GripperPlace {
         grasp,
         target,
         frame,
         tolerance,
+        level,
     }))
 }
 

@@ -940,3 +940,30 @@ fn an_under_arm_hold_needs_a_gripper_on_the_inserting_arm() {
     assert_eq!(d.field, "steps[1].kind", "{d}");
     assert!(d.message.contains("left arm's end-effector"), "{d}");
 }
+
+#[test]
+fn gripper_place_level_is_a_boolean() {
+    let step = |level: &str| {
+        format!(
+            "{HEAD}{}\n[[steps]]\nkind = \"gripper_place\"\nobject = \"b\"\narm = \"left\"\ntarget = [0.4, 0.1, 0.8]\nlevel = {level}\n",
+            object("b", "")
+        )
+    };
+    // HEAD 6 lines, the object 6 + a blank, the step from line 14: `level` on line 19.
+    let d = err(&step("\"yes\""));
+    check(&d, "steps[1].level", 19, 9, &["true or false"]);
+    let t = parse_task_str(&step("true"), Path::new("tasks/ok.toml")).expect("parses");
+    match &t.steps[1] {
+        wbhold_task::Step::GripperPlace(p) => assert!(p.level),
+        s => panic!("parsed {s:?}"),
+    }
+    let t = parse_task_str(
+        &step("false").replace("level = false\n", ""),
+        Path::new("tasks/ok.toml"),
+    )
+    .expect("parses");
+    match &t.steps[1] {
+        wbhold_task::Step::GripperPlace(p) => assert!(!p.level, "off unless asked"),
+        s => panic!("parsed {s:?}"),
+    }
+}

@@ -9,7 +9,7 @@ use crate::stage::{GripWait, Stage, StageMachine, Status};
 use std::sync::{Arc, Mutex};
 use wbhold_control::GripMode;
 use wbhold_kin::Pose;
-use wbhold_kin::frames::{tilt_deg, yaw_of_mat};
+use wbhold_kin::frames::{mat_mul, mat_vec, quat_z_axis, rotation_between, tilt_deg, yaw_of_mat};
 use wbhold_robot::{ArmFrame, Keypoint, Robot};
 use wbhold_sim::Side;
 use wbhold_task::{GripperPlace, Strategy};
@@ -22,6 +22,8 @@ pub struct PlaceParams {
     pub target: [f64; 3],
     /// Place tolerance (m, horizontal).
     pub tolerance: f64,
+    /// Turn the gripper so that the object's z axis stands vertical before setting it down.
+    pub level: bool,
 }
 
 /// The pinch site's world pose now.
@@ -45,6 +47,7 @@ pub fn gripper_place(robot: &mut Robot, p: &PlaceParams) -> Result<Vec<Stage>, F
     let body = obj.body;
     let strategy = p.grasp.strategy;
     let weight = obj.mass * 9.81;
+    let level = p.level;
     // Offset pinch − object centre, measured when the move above starts.
     let offset = Arc::new(Mutex::new([0.0f64; 3]));
     let off = offset.clone();
@@ -55,6 +58,15 @@ pub fn gripper_place(robot: &mut Robot, p: &PlaceParams) -> Result<Vec<Stage>, F
             let (pinch, rot) = pinch_pose(r, side);
             let c = r.sim().xpos(body);
             let o = [pinch[0] - c[0], pinch[1] - c[1], pinch[2] - c[2]];
+            // Levelled: the gripper and the offset turn by the rotation that stands the
+            // object's z axis up.
+            let (o, rot) = if level {
+                let up = quat_z_axis(r.sim().xquat(body));
+                let fix = rotation_between(up, [0.0, 0.0, 1.0]);
+                (mat_vec(&fix, o), mat_mul(&fix, &rot))
+            } else {
+                (o, rot)
+            };
             if let Ok(mut g) = off.lock() {
                 *g = o;
             }
@@ -242,6 +254,7 @@ impl Behavior for Place {
             grasp: GraspParams::of_step(&pl.grasp),
             target: robot.target_in_world(pl.frame, pl.target),
             tolerance: pl.tolerance,
+            level: pl.level,
         };
         self.machine = StageMachine::new(gripper_place(robot, &params)?);
         Ok(())
