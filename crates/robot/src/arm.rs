@@ -471,6 +471,20 @@ impl ArmDriver {
         Ok(dqdx)
     }
 
+    /// Where frame `f` would be (world pose) with the arm at the IK solution of a keypoint, if
+    /// the keypoint can be reached (a dry run of [`Self::check_reach`]; nothing moves).
+    pub fn reach_frame_pose(
+        &mut self,
+        sim: &Sim,
+        upper: &UpperBodyController,
+        kp: &Keypoint,
+        tolerance: f64,
+        f: ArmFrame,
+    ) -> Result<Pose, PlanError> {
+        self.check_reach(sim, upper, kp, tolerance)?;
+        Ok(self.cfg.pose(self.frame(f)))
+    }
+
     /// Leaves whatever the arm does and stops where its reference is.
     pub fn stop(&mut self, upper: &mut UpperBodyController) {
         self.motion = Motion::Hold;

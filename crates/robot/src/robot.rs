@@ -308,6 +308,24 @@ impl Robot {
         self.arms[side.index()].check_reach(&self.sim, &self.control.upper, kp, tolerance)
     }
 
+    /// Where frame `frame` of an arm would be (world pose) at the IK solution of a keypoint, if
+    /// it can be reached (nothing moves).
+    pub fn reach_frame_pose(
+        &mut self,
+        side: Side,
+        kp: &Keypoint,
+        tolerance: f64,
+        frame: ArmFrame,
+    ) -> Result<Pose, PlanError> {
+        self.arms[side.index()].reach_frame_pose(
+            &self.sim,
+            &self.control.upper,
+            kp,
+            tolerance,
+            frame,
+        )
+    }
+
     /// Moves an arm's joints to `q` (joint space, minimum jerk), starting now.
     pub fn move_arm_joints(&mut self, side: Side, q: &[f64; 7], duration: f64) {
         let t = self.sim.time();

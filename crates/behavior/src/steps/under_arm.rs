@@ -45,11 +45,17 @@ pub const STAND_OFF: f64 = 0.07;
 /// straight across (0), the pre-grasp beside a box in front of the chest is out of reach
 /// (32–44 mm short), 0.3–0.6 reach everything.
 pub const GRIP_YAWS: [f64; 6] = [0.3, 0.45, 0.15, 0.6, 0.0, 0.75];
+/// The yaws a retrieval may grasp with (rad; negative: the wrist ahead of the pinch point).
+pub const RETRIEVE_YAWS: [f64; 9] = [-0.45, -0.3, -0.15, 0.0, 0.15, 0.3, 0.45, 0.6, 0.75];
+/// The 2F-85's pinch point beyond the wrist (m).
+pub const PINCH_REACH: f64 = 0.197;
 /// How far the inserting gripper lifts the object off its support before carrying it (m): its
 /// lower jaw must clear the support on the way.
 pub const LIFT: f64 = 0.04;
 /// How far the retrieving gripper pulls the object out, forward (m).
 pub const PULL: f64 = 0.22;
+/// How far the pulled-out object also rises (m).
+pub const PULL_UP: f64 = 0.02;
 
 /// The holding arm's pre-hold pose: shoulder roll out by `abduct`, shoulder yaw turning the
 /// forearm inward by `forearm_in`, elbow opened to `elbow`, the wrist straight (rad).
@@ -90,6 +96,10 @@ pub const CRADLE_ELBOW: f64 = -0.7;
 /// Elbow angle the holding arm's forearm lowers to before a retrieval (rad): the cradle's hand
 /// sits where the retrieving gripper reaches for the front end; the upper arm still pinches.
 pub const UNCRADLE_ELBOW: f64 = -0.3;
+/// How far ahead of the pelvis the inserting forearm's touch site must stay at the insertion
+/// (m). Measured: at 31 mm the arm clears the chest; at 3 mm (another gripper yaw, the box
+/// moved 2 cm) the elbow meets it and the insertion is blocked.
+pub const FOREARM_AHEAD: f64 = 0.02;
 /// How far ahead of the retrieval's pre-grasp its approach passes (m).
 pub const APPROACH_AHEAD: f64 = 0.12;
 /// Shoulder roll the closing arm turns toward (rad, inward past the torso's side; it stops on
@@ -404,6 +414,30 @@ fn grasp_stages(
     });
 }
 
+/// Whether the inserting arm, at the insertion pose with this geometry, would put its forearm
+/// into the chest (the IK has no collision model): its forearm's touch site must stay
+/// [`FOREARM_AHEAD`] ahead of the pelvis.
+fn elbow_in_chest(robot: &mut Robot, side: Side, g: &Geometry) -> Option<Failure> {
+    let inserter = side.other();
+    let kp = pinch_at(insert_pose(robot, side, g, 0.0, 0.0), 1.0);
+    let forearm = robot
+        .reach_frame_pose(inserter, &kp, 0.004, ArmFrame::Forearm)
+        .ok()?;
+    let ahead = robot.heading().from_world(forearm.pos)[0];
+    (ahead < FOREARM_AHEAD).then(|| {
+        Failure::new(
+            FailureKind::Blocked,
+            format!(
+                "the inserting forearm would be {:.0} mm ahead of the pelvis, in the chest \
+                 (at least {:.0} mm)",
+                ahead * 1e3,
+                FOREARM_AHEAD * 1e3
+            ),
+        )
+        .in_stage("insert")
+    })
+}
+
 /// The first of [`GRIP_YAWS`] with which the inserting gripper reaches the pre-grasp, the grasp,
 /// the pre-insert and the insertion poses; else the stage that is out of reach, with the
 /// distance.
@@ -427,12 +461,15 @@ fn choose_grip_yaw(
             ("carry", insert_pose(robot, side, &g, insert, LIFT)),
             ("insert", insert_pose(robot, side, &g, 0.0, 0.0)),
         ];
-        let miss = poses.into_iter().find_map(|(name, pose)| {
-            robot
-                .check_reach(inserter, &pinch_at(pose, 1.0), 0.004)
-                .err()
-                .map(|e| (name, Failure::from(e).in_stage(name)))
-        });
+        let miss = poses
+            .into_iter()
+            .find_map(|(name, pose)| {
+                robot
+                    .check_reach(inserter, &pinch_at(pose, 1.0), 0.004)
+                    .err()
+                    .map(|e| (name, Failure::from(e).in_stage(name)))
+            })
+            .or_else(|| elbow_in_chest(robot, side, &g).map(|f| ("insert", f)));
         match miss {
             None => return Ok(grip_yaw),
             // Report the furthest stage any yaw got to.
@@ -646,15 +683,51 @@ pub fn under_arm_hold(
     Ok(stages)
 }
 
-/// The first of [`GRIP_YAWS`] with which the retrieving gripper reaches the pre-grasp and the
+/// The retrieval's approach: the pre-grasp pose of `grasp`, [`APPROACH_AHEAD`] further forward.
+fn approach_pose(r: &Robot, grasp: Pose) -> Pose {
+    let g = backed_off(grasp, STAND_OFF);
+    let yaw = r.heading().yaw;
+    Pose {
+        pos: [
+            g.pos[0] + APPROACH_AHEAD * yaw.cos(),
+            g.pos[1] + APPROACH_AHEAD * yaw.sin(),
+            g.pos[2],
+        ],
+        rot: g.rot,
+    }
+}
+
+/// The first of [`RETRIEVE_YAWS`] (the wrist furthest forward first) with which the retrieving gripper reaches the pre-grasp and the
 /// grasp on the object's front end.
 fn retrieve_grip_yaw(robot: &mut Robot, body: usize, hl: f64, side: Side) -> Result<f64, Failure> {
+    // The gripper lies across the chest, its wrist `PINCH_REACH` behind the pinch point along
+    // the approach: try first the yaws that keep the wrist furthest ahead of the chest (after a
+    // walk the box may have slid back and pitched, bringing its front end near the chest).
+    let h = robot.heading();
+    let ahead = |grip_yaw: f64| {
+        let g = front_grasp(robot, body, hl, side, grip_yaw);
+        let wrist = backed_off(g, PINCH_REACH).pos;
+        h.from_world(wrist)[0]
+    };
+    let mut yaws = RETRIEVE_YAWS;
+    yaws.sort_by(|a, b| ahead(*b).total_cmp(&ahead(*a)));
     let mut last = None;
-    for grip_yaw in GRIP_YAWS {
+    for grip_yaw in yaws {
         let grasp = front_grasp(robot, body, hl, side, grip_yaw);
+        let (a, _, _) = box_axes(robot, body);
+        let pulled = Pose {
+            pos: [
+                grasp.pos[0] + a[0] * PULL,
+                grasp.pos[1] + a[1] * PULL,
+                grasp.pos[2] + a[2] * PULL + PULL_UP,
+            ],
+            rot: grasp.rot,
+        };
         let miss = [
+            ("approach", approach_pose(robot, grasp)),
             ("pre-grasp", backed_off(grasp, STAND_OFF)),
             ("grasp", grasp),
+            ("pull out", pulled),
         ]
         .into_iter()
         .find_map(|(name, pose)| {
@@ -734,11 +807,10 @@ pub fn under_arm_retrieve(
         name: "approach",
         side,
         keypoint: Box::new(move |r: &Robot| {
-            let g = backed_off(front_grasp(r, body, hl, side, grip_yaw), STAND_OFF);
-            let yaw = r.heading().yaw;
-            let ahead = [APPROACH_AHEAD * yaw.cos(), APPROACH_AHEAD * yaw.sin()];
-            let pos = [g.pos[0] + ahead[0], g.pos[1] + ahead[1], g.pos[2]];
-            Ok(pinch_at(Pose { pos, rot: g.rot }, 1.2))
+            Ok(pinch_at(
+                approach_pose(r, front_grasp(r, body, hl, side, grip_yaw)),
+                1.2,
+            ))
         }),
         tolerance: 0.02,
         settle: 0.0,
@@ -767,7 +839,7 @@ pub fn under_arm_retrieve(
         keypoint: pinch_shift(side, move |r, _| {
             // Along the object's own axis, as it lies: it slides out of the gap.
             let (a, _, _) = box_axes(r, body);
-            [a[0] * PULL, a[1] * PULL, a[2] * PULL + 0.02]
+            [a[0] * PULL, a[1] * PULL, a[2] * PULL + PULL_UP]
         }),
         tolerance: 0.02,
         settle: 0.3,
