@@ -239,6 +239,7 @@ fixture!(place_allegro, "place_allegro.toml");
 fixture!(side_hold, "side_hold.toml");
 fixture!(stand, "stand.toml");
 fixture!(three, "three.toml");
+fixture!(three_side, "three_side.toml");
 fixture!(under_arm_walk, "under_arm_walk.toml");
 fixture!(walk, "walk.toml");
 fixture!(walk_23dof_bare, "walk_23dof_bare.toml");

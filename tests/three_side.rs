@@ -1,4 +1,4 @@
-//! `tasks/three.toml` (after paper Fig. 8b, with a side hold standing in for the under-arm
+//! `tasks/three_side.toml` (after paper Fig. 8b, with a side hold standing in for the under-arm
 //! hold): three objects held at once, carried 2 m to a table and set down one by one (physics;
 //! run in release).
 mod common;
@@ -16,7 +16,7 @@ fn step_on(task: &wbhold_task::TaskFile, kind: &str, object: &str) -> usize {
 
 #[test]
 fn three_objects_are_carried_two_metres_and_set_down_on_the_table() {
-    let s = common::run_carry_task("three.toml", "three_task", 5, 1.9);
+    let s = common::run_carry_task("three_side.toml", "three_side_task", 5, 1.9);
     let num = common::numbers;
     // Each lies on the table top (x 2.14…2.74, |y| < 0.5, top at 0.72 m): the bottles stand
     // (centre 8 cm up), the box rests on a face (centre 2.5–3.5 cm up), none on the floor.
@@ -37,7 +37,7 @@ fn three_objects_are_carried_two_metres_and_set_down_on_the_table() {
 
 #[test]
 fn the_side_box_and_the_right_bottle_stay_held_while_the_left_bottle_is_placed() {
-    let mut task = common::load_task("three.toml");
+    let mut task = common::load_task("three_side.toml");
     // Up to the end of the left gripper's place.
     let place = step_on(&task, "gripper_place", "bottle_l");
     task.steps.truncate(place + 1);
@@ -59,7 +59,7 @@ fn the_side_box_and_the_right_bottle_stay_held_while_the_left_bottle_is_placed()
 
 #[test]
 fn letting_go_of_the_side_box_leaves_the_arm_that_still_grips_in_place() {
-    let task = common::load_task("three.toml");
+    let task = common::load_task("three_side.toml");
     let release = step_on(&task, "release", "box_r");
     // The right wrist from the pelvis just before the side box's release and just after it
     // (deterministic: the same run cut at two places).
