@@ -5,14 +5,6 @@ mod common;
 use wbhold_behavior::{HoldKind, SeqState};
 use wbhold_sim::Side;
 
-/// The index of the first step of `kind` on `object`.
-fn step_on(task: &wbhold_task::TaskFile, kind: &str, object: &str) -> usize {
-    task.steps
-        .iter()
-        .position(|s| s.kind_name() == kind && s.object() == Some(object))
-        .unwrap_or_else(|| panic!("a `{kind}` step on `{object}`"))
-}
-
 #[test]
 fn three_objects_taken_held_and_carried_are_set_down_on_the_table() {
     let s = common::run_task_cli("three.toml", "three_task");
@@ -45,7 +37,7 @@ fn three_objects_taken_held_and_carried_are_set_down_on_the_table() {
 fn the_box_stays_under_the_arm_until_the_left_gripper_takes_it_out() {
     let mut task = common::load_task("three.toml");
     // Up to the end of the retrieval.
-    let retrieve = step_on(&task, "under_arm_retrieve", "box");
+    let retrieve = common::step_on(&task, "under_arm_retrieve", "box");
     task.steps.truncate(retrieve + 1);
     let (state, seq, world, events) = common::run_steps(&task, 90.0);
     assert_eq!(state, SeqState::Finished, "{:?}", seq.results());

@@ -6,14 +6,6 @@ use wbhold_behavior::HoldKind;
 use wbhold_behavior::SeqState;
 use wbhold_robot::ArmFrame;
 
-/// The index of the first step of `kind` on `object`.
-fn step_on(task: &wbhold_task::TaskFile, kind: &str, object: &str) -> usize {
-    task.steps
-        .iter()
-        .position(|s| s.kind_name() == kind && s.object() == Some(object))
-        .unwrap_or_else(|| panic!("a `{kind}` step on `{object}`"))
-}
-
 #[test]
 fn three_objects_are_carried_two_metres_and_set_down_on_the_table() {
     let s = common::run_carry_task("three_side.toml", "three_side_task", 5, 1.9);
@@ -39,7 +31,7 @@ fn three_objects_are_carried_two_metres_and_set_down_on_the_table() {
 fn the_side_box_and_the_right_bottle_stay_held_while_the_left_bottle_is_placed() {
     let mut task = common::load_task("three_side.toml");
     // Up to the end of the left gripper's place.
-    let place = step_on(&task, "gripper_place", "bottle_l");
+    let place = common::step_on(&task, "gripper_place", "bottle_l");
     task.steps.truncate(place + 1);
     let (state, seq, world, events) = common::run_steps(&task, 60.0);
     assert_eq!(state, SeqState::Finished, "{:?}", seq.results());
@@ -60,7 +52,7 @@ fn the_side_box_and_the_right_bottle_stay_held_while_the_left_bottle_is_placed()
 #[test]
 fn letting_go_of_the_side_box_leaves_the_arm_that_still_grips_in_place() {
     let task = common::load_task("three_side.toml");
-    let release = step_on(&task, "release", "box_r");
+    let release = common::step_on(&task, "release", "box_r");
     // The right wrist from the pelvis just before the side box's release and just after it
     // (deterministic: the same run cut at two places).
     let wrist_from_pelvis = |steps: usize| {

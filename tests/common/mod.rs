@@ -216,3 +216,11 @@ size = [0.03, 0.04, 0.06]
 mass = 0.5
 pos = [0.125, 0.05, 0.92]
 "#;
+
+/// The index of the first step of `kind` on `object`.
+pub fn step_on(task: &wbhold_task::TaskFile, kind: &str, object: &str) -> usize {
+    task.steps
+        .iter()
+        .position(|s| s.kind_name() == kind && s.object() == Some(object))
+        .unwrap_or_else(|| panic!("a `{kind}` step on `{object}`"))
+}
