@@ -133,3 +133,45 @@ fn shards_merge_to_the_whole_result() {
     assert_eq!(s.merged.rows, s.whole.rows);
     assert_eq!(s.merged.trials, s.whole.trials);
 }
+
+#[test]
+fn both_holds_run_in_one_sweep_each_on_its_own_task() {
+    let tasks = [
+        HoldTask {
+            hold: HoldKind::UnderArm,
+            task: common::load_task("under_arm_walk.toml"),
+            name: "under_arm_walk.toml".into(),
+        },
+        HoldTask {
+            hold: HoldKind::WristTorso,
+            task: common::load_task("hold_walk.toml"),
+            name: "hold_walk.toml".into(),
+        },
+    ];
+    let opts = HoldWalkOptions {
+        holds: vec![HoldKind::UnderArm, HoldKind::WristTorso],
+        weights_g: vec![250],
+        strategies: vec![Strategy::Force],
+        distance_m: 0.5,
+        threads: 2,
+        ..HoldWalkOptions::default()
+    };
+    let dir = common::scratch("hw_both");
+    let res = hold_walk(&tasks, &opts, &dir).expect("the sweep runs");
+    assert!(res.complete);
+    // One trial per hold; each formed its hold and carried the box to the (short) cap.
+    for hold in ["under_arm", "wrist_torso"] {
+        let t = res
+            .trials
+            .iter()
+            .find(|t| t.hold == hold)
+            .unwrap_or_else(|| panic!("a {hold} trial: {:?}", res.trials));
+        assert!(t.held && t.capped, "{t:?}");
+        let f = t.walk_force_mean_n.expect("walked");
+        assert!(f > 5.0, "{hold}: the holding zone pressed {f:.1} N while walking");
+    }
+    // The report names both tasks and the cap as given.
+    let md = std::fs::read_to_string(dir.join("results.md")).expect("results.md");
+    assert!(md.contains("under_arm `under_arm_walk.toml`"), "{md}");
+    assert!(md.contains("| under_arm | 250 | 0.5+ |"), "{md}");
+}

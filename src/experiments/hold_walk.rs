@@ -672,7 +672,7 @@ fn paper_cell(hold: &str, strategy: &str, weight_g: u32) -> String {
 
 fn cell(r: &Row, cap: f64) -> String {
     if r.capped {
-        format!("{cap:.0}+")
+        format!("{cap}+")
     } else if r.trials > 1 {
         format!("{:.2} ({}/{} capped)", r.distance_m, r.capped_n, r.trials)
     } else {
@@ -748,8 +748,8 @@ fn write_report(report: &Report, res: &HoldWalkResults) -> Result<(), Experiment
     let head_ref: Vec<&str> = head.iter().map(String::as_str).collect();
     md.push_str(&md_table(&head_ref, &table));
     md.push_str(&format!(
-        "\nDistance walked (HOMIE, forward) with the object held, until it dropped or {:.0} m \
-         (\"{:.0}+\"); mean of {} trial(s) per cell, the object's start jittered ±{:.0} mm \
+        "\nDistance walked (HOMIE, forward) with the object held, until it dropped or {} m \
+         (\"{}+\"); mean of {} trial(s) per cell, the object's start jittered ±{:.0} mm \
          (seed {}). Tasks: {}; press force {}.\n",
         c.distance_m,
         c.distance_m,
