@@ -168,7 +168,10 @@ fn both_holds_run_in_one_sweep_each_on_its_own_task() {
             .unwrap_or_else(|| panic!("a {hold} trial: {:?}", res.trials));
         assert!(t.held && t.capped, "{t:?}");
         let f = t.walk_force_mean_n.expect("walked");
-        assert!(f > 5.0, "{hold}: the holding zone pressed {f:.1} N while walking");
+        assert!(
+            f > 5.0,
+            "{hold}: the holding zone pressed {f:.1} N while walking"
+        );
     }
     // The report names both tasks and the cap as given.
     let md = std::fs::read_to_string(dir.join("results.md")).expect("results.md");
