@@ -81,3 +81,46 @@ fn a_pre_insert_pose_out_of_reach_fails_at_that_stage_and_names_it() {
     let c = robot.sim().xpos(box_body(&robot));
     assert!((c[2] - 0.93).abs() < 0.01, "the box moved to {c:?}");
 }
+
+/// The yaw of the box's long axis from the pelvis' heading (rad, the axis taken forward).
+fn box_yaw_from_heading(robot: &wbhold_robot::Robot) -> f64 {
+    let q = robot.sim().xquat(box_body(robot));
+    let h = robot.heading().yaw;
+    let yaw = wbhold_kin::frames::yaw_of_quat(q);
+    let d = wbhold_kin::frames::wrap_angle(yaw - h);
+    // The long axis either way round.
+    wbhold_kin::frames::wrap_angle(if d.cos() < 0.0 {
+        d + std::f64::consts::PI
+    } else {
+        d
+    })
+}
+
+#[test]
+fn a_box_turned_away_from_the_inserting_arm_is_taken_with_the_torso_turned_and_held_straight() {
+    // Turned 8° clockwise (its front end toward the holding arm), no gripper yaw both reaches
+    // the box's pre-grasp and keeps the inserting forearm out of the chest with the torso
+    // straight; the torso turns toward the box for the grasp and back with it in the gripper.
+    let mut task = task_with(|_| {}, "");
+    task.objects[0].yaw_deg = -8.0;
+    let (state, seq, robot, _) = common::run_steps(&task, 40.0);
+    assert_eq!(state, SeqState::Finished, "{:?}", seq.results());
+    let h = seq.holds().get("box").expect("the box is held");
+    assert_eq!((h.kind, h.side), (HoldKind::UnderArm, Side::Right));
+    // Under the right arm, beside the torso, lying along the heading again.
+    let c = robot.sim().xpos(box_body(&robot));
+    let rel = robot.world_to_pelvis(c);
+    assert!(
+        rel[1] < -0.08 && rel[0].abs() < 0.2 && c[2] > 0.85,
+        "the box is at {rel:?} from the pelvis, {:.2} m high",
+        c[2]
+    );
+    let yaw = box_yaw_from_heading(&robot);
+    assert!(
+        yaw.abs() < 0.08,
+        "the box lies {:.1}° from the heading",
+        yaw.to_degrees()
+    );
+    // The torso is straight again.
+    assert!(robot.waist_reference()[0].abs() < 1e-9);
+}

@@ -102,6 +102,18 @@ pub const UNCRADLE_ELBOW: f64 = -0.3;
 pub const FOREARM_AHEAD: f64 = 0.02;
 /// How far ahead of the retrieval's pre-grasp its approach passes (m).
 pub const APPROACH_AHEAD: f64 = 0.12;
+/// The torso turns for the grasp of an object lying turned from the heading by these multiples
+/// of its yaw (tried in order, after not turning) when the grasp cannot be planned with the
+/// torso straight. Turning by the yaw itself lays the object across the arm as a straight one
+/// lies, but also moves it sideways toward the inserting arm (it is ≈ 0.3 m ahead of the waist's
+/// axis); turned further, the gripper meets it turned forward, which the arm reaches more
+/// easily. Measured on `tasks/three.toml`'s seeds 1..20: every box turned 5–10° away from the
+/// inserting arm planned, 4 of them only at 1.5 or 2 times its yaw.
+pub const WAIST_TURNS: [f64; 3] = [1.0, 1.5, 2.0];
+/// The least yaw of the object from the heading (rad) for which the torso turns.
+pub const MIN_WAIST_TURN: f64 = 0.02;
+/// How long the waist takes to turn toward the object and back (s).
+pub const WAIST_TURN_S: f64 = 1.0;
 /// Shoulder roll the closing arm turns toward (rad, inward past the torso's side; it stops on
 /// contact).
 pub const CLOSE_ROLL: f64 = -0.05;
@@ -265,6 +277,29 @@ fn backed_off(p: Pose, d: f64) -> Pose {
             p.pos[2] - x[2] * d,
         ],
         rot: p.rot,
+    }
+}
+
+/// A pose turned by `angle` about the vertical through the pelvis: where a target is, seen from
+/// the arm, when the torso turns by −`angle` at the waist (whose yaw axis passes through the
+/// pelvis' origin).
+fn turned_about_pelvis(robot: &Robot, p: Pose, angle: f64) -> Pose {
+    let c = robot.sim().xpos(robot.index().pelvis);
+    let (sn, cs) = angle.sin_cos();
+    let d = [p.pos[0] - c[0], p.pos[1] - c[1]];
+    let r = p.rot;
+    let mut rot = r;
+    for col in 0..3 {
+        rot[col] = cs * r[col] - sn * r[3 + col];
+        rot[3 + col] = sn * r[col] + cs * r[3 + col];
+    }
+    Pose {
+        pos: [
+            c[0] + cs * d[0] - sn * d[1],
+            c[1] + sn * d[0] + cs * d[1],
+            p.pos[2],
+        ],
+        rot,
     }
 }
 
@@ -440,20 +475,23 @@ fn elbow_in_chest(robot: &mut Robot, side: Side, g: &Geometry) -> Option<Failure
 
 /// The first of [`GRIP_YAWS`] with which the inserting gripper reaches the pre-grasp, the grasp,
 /// the pre-insert and the insertion poses; else the stage that is out of reach, with the
-/// distance.
+/// distance. The grasp poses are checked with the torso turned `waist` rad at the waist (the
+/// insertion ones with it straight again).
 fn choose_grip_yaw(
     robot: &mut Robot,
     body: usize,
     side: Side,
-    hl: f64,
-    hw: f64,
+    size: (f64, f64),
     insert: f64,
-) -> Result<f64, Failure> {
+    waist: f64,
+) -> Result<f64, (&'static str, Failure)> {
+    let (hl, hw) = size;
     let inserter = side.other();
     let mut worst: Option<(&'static str, Failure)> = None;
     for grip_yaw in GRIP_YAWS {
         let g = Geometry { hl, hw, grip_yaw };
         let grasp = front_grasp(robot, body, hl, inserter, grip_yaw);
+        let grasp = turned_about_pelvis(robot, grasp, -waist);
         let poses = [
             ("pre-grasp", backed_off(grasp, STAND_OFF)),
             ("grasp", grasp),
@@ -472,17 +510,60 @@ fn choose_grip_yaw(
             .or_else(|| elbow_in_chest(robot, side, &g).map(|f| ("insert", f)));
         match miss {
             None => return Ok(grip_yaw),
-            // Report the furthest stage any yaw got to.
-            Some((name, f)) => {
-                let rank = |n: &str| {
-                    ["pre-grasp", "grasp", "pre-insert", "carry", "insert"]
-                        .iter()
-                        .position(|s| *s == n)
-                };
-                if worst.as_ref().is_none_or(|(w, _)| rank(name) > rank(w)) {
-                    worst = Some((name, f));
-                }
-            }
+            Some(m) => worst = Some(further(worst, m)),
+        }
+    }
+    Err(worst.unwrap_or_else(|| {
+        (
+            "pre-grasp",
+            Failure::new(FailureKind::Unreachable, "no gripper yaw to try"),
+        )
+    }))
+}
+
+/// Of two plan-time misses, the one at the later stage (the earlier-found if they tie).
+fn further(
+    a: Option<(&'static str, Failure)>,
+    b: (&'static str, Failure),
+) -> (&'static str, Failure) {
+    let rank = |n: &str| {
+        ["pre-grasp", "grasp", "pre-insert", "carry", "insert"]
+            .iter()
+            .position(|s| *s == n)
+    };
+    match a {
+        Some(a) if rank(a.0) >= rank(b.0) => a,
+        _ => b,
+    }
+}
+
+/// The gripper yaw of the grasp and how far the torso turns at the waist for it (rad): straight
+/// if some yaw plans so; else, for an object lying turned from the heading, turned toward it by
+/// [`WAIST_TURNS`] times its yaw for the grasp, and back, the object in the gripper, before the
+/// carry. Measured on `tasks/three.toml`'s seeds: with the torso straight a box turned 5–10°
+/// away from the inserting arm had no yaw that both reaches its pre-grasp (30–90 mm short:
+/// the arm stretched out) and keeps the inserting forearm out of the chest. If none plans, the
+/// miss at the latest stage.
+fn plan_grasp(
+    robot: &mut Robot,
+    body: usize,
+    side: Side,
+    size: (f64, f64),
+    insert: f64,
+) -> Result<(f64, f64), Failure> {
+    let (yaw, _) = forward_axis(robot, body);
+    let turn = wbhold_kin::frames::wrap_angle(yaw - robot.heading().yaw);
+    let mut worst = None;
+    let turns = std::iter::once(0.0).chain(
+        WAIST_TURNS
+            .iter()
+            .map(|k| k * turn)
+            .filter(|_| turn.abs() >= MIN_WAIST_TURN),
+    );
+    for waist in turns {
+        match choose_grip_yaw(robot, body, side, size, insert, waist) {
+            Ok(grip_yaw) => return Ok((grip_yaw, waist)),
+            Err(m) => worst = Some(further(worst, m)),
         }
     }
     Err(worst.map_or_else(
@@ -539,11 +620,12 @@ pub fn under_arm_hold(
             ),
         ));
     }
-    let grip_yaw = if held_by_inserter {
-        held_grip_yaw(robot, body, inserter)
+    let (grip_yaw, waist_turn) = if held_by_inserter {
+        (held_grip_yaw(robot, body, inserter), 0.0)
     } else {
-        choose_grip_yaw(robot, body, side, hl, hw, p.insert)?
+        plan_grasp(robot, body, side, (hl, hw), p.insert)?
     };
+    let waist = robot.waist_reference();
     let g = Geometry { hl, hw, grip_yaw };
     let pre = p.pre_hold.joints(side);
     let mut stages = vec![
@@ -556,6 +638,13 @@ pub fn under_arm_hold(
         },
         Stage::Wait(0.3),
     ];
+    if waist_turn != 0.0 {
+        stages.push(Stage::Waist {
+            q: [waist[0] + waist_turn, waist[1], waist[2]],
+            duration: WAIST_TURN_S,
+        });
+        stages.push(Stage::Wait(0.3));
+    }
     if !held_by_inserter {
         grasp_stages(body, hl, inserter, grip_yaw, p.grip_force, &mut stages);
         stages.push(Stage::Move {
@@ -570,6 +659,14 @@ pub fn under_arm_hold(
             "grasp check",
             Box::new(move |r: &Robot| check_gripper_hold(r, inserter, body)),
         ));
+    }
+    if waist_turn != 0.0 {
+        // Straight again, the object in the gripper: it now lies along the heading.
+        stages.push(Stage::Waist {
+            q: waist,
+            duration: WAIST_TURN_S,
+        });
+        stages.push(Stage::Wait(0.3));
     }
     if !held_by_inserter {
         // Over to the pre-insert pose at the lifted height: the lower jaw clears the support.
