@@ -102,6 +102,10 @@ pub const UNCRADLE_ELBOW: f64 = -0.3;
 pub const FOREARM_AHEAD: f64 = 0.02;
 /// How far ahead of the retrieval's pre-grasp its approach passes (m).
 pub const APPROACH_AHEAD: f64 = 0.12;
+/// How far above the retrieval's pre-grasp its approach passes (m): at its height the gripper
+/// ran into the cradling hand's coupler, which sits in front of the chest (measured on
+/// `tasks/three.toml`, seeds 1, 18 and 20 of 1..20: 53–54 mm off its reference).
+pub const APPROACH_UP: f64 = 0.06;
 /// The torso turns for the grasp of an object lying turned from the heading by these multiples
 /// of its yaw (tried in order, after not turning) when the grasp cannot be planned with the
 /// torso straight. Turning by the yaw itself lays the object across the arm as a straight one
@@ -780,7 +784,8 @@ pub fn under_arm_hold(
     Ok(stages)
 }
 
-/// The retrieval's approach: the pre-grasp pose of `grasp`, [`APPROACH_AHEAD`] further forward.
+/// The retrieval's approach: the pre-grasp pose of `grasp`, [`APPROACH_AHEAD`] further forward
+/// and [`APPROACH_UP`] higher.
 fn approach_pose(r: &Robot, grasp: Pose) -> Pose {
     let g = backed_off(grasp, STAND_OFF);
     let yaw = r.heading().yaw;
@@ -788,7 +793,7 @@ fn approach_pose(r: &Robot, grasp: Pose) -> Pose {
         pos: [
             g.pos[0] + APPROACH_AHEAD * yaw.cos(),
             g.pos[1] + APPROACH_AHEAD * yaw.sin(),
-            g.pos[2],
+            g.pos[2] + APPROACH_UP,
         ],
         rot: g.rot,
     }
