@@ -364,6 +364,7 @@ impl Driver for Trial<'_> {
                             target: robot.target_in_world(place.frame, place.target),
                             tolerance: place.tolerance,
                             level: place.level,
+                            home: place.home,
                         };
                         match gripper_place(robot, &params) {
                             Ok(stages) => {

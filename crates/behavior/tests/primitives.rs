@@ -22,12 +22,59 @@ fn gripper_place_moves_a_bottle_in_front_of_the_torso() {
             target: [0.36, 0.10, 0.74],
             tolerance: 0.03,
             level: false,
+            home: true,
         };
         let stages = gripper_place(&mut world, &p).unwrap();
         let mut place = StageMachine::new(stages);
         let r = common::drive(&mut world, &mut place, 20.0);
         eprintln!("{strategy:?}: {r:?}");
         assert_eq!(r, Status::Done, "{strategy:?}");
+    }
+}
+
+#[test]
+fn a_place_without_home_leaves_the_arm_where_it_retracted() {
+    let task = wbhold_task::parse_task_str(SCENE, std::path::Path::new("grasp.toml")).unwrap();
+    for home in [true, false] {
+        let mut world = common::settled(&task, 500);
+        let start = world.arm_reference(Side::Left);
+        let p = PlaceParams {
+            grasp: GraspParams::new("bottle", Side::Left, Strategy::Force),
+            target: [0.36, 0.10, 0.74],
+            tolerance: 0.03,
+            level: false,
+            home,
+        };
+        let mut place = StageMachine::new(gripper_place(&mut world, &p).unwrap());
+        let r = common::drive(&mut world, &mut place, 20.0);
+        // Placed either way (the place's own check: upright, on target, released).
+        assert_eq!(r, Status::Done, "home {home}");
+        let end = world.arm_reference(Side::Left);
+        let moved = start
+            .iter()
+            .zip(&end)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        if home {
+            assert!(
+                moved < 1e-3,
+                "home: the arm ends {moved:.3} rad from its start pose"
+            );
+        } else {
+            assert!(
+                moved > 0.2,
+                "no home: the arm ends {moved:.3} rad from its start pose"
+            );
+            // The pinch point stays above the placed bottle's side of the table, not at home.
+            let pinch = world
+                .sim()
+                .site_xpos(world.zone_site(Side::Left, ArmFrame::Pinch));
+            let rel = world.world_to_pelvis(pinch);
+            assert!(
+                rel[0] > 0.2,
+                "the pinch point is at {rel:?} from the pelvis"
+            );
+        }
     }
 }
 
@@ -157,6 +204,7 @@ fn a_bottle_tilted_in_the_jaws_is_set_down_upright_when_the_place_levels_it() {
             target: [0.36, 0.10, 0.74],
             tolerance: 0.03,
             level,
+            home: true,
         };
         let mut place = StageMachine::new(gripper_place(&mut world, &p).unwrap());
         let r = common::drive(&mut world, &mut place, 20.0);

@@ -714,6 +714,8 @@ pub struct GripperPlace {
     /// Turn the gripper first so that the object's z axis stands vertical (an object that
     /// tilted in the jaws is set down upright).
     pub level: bool,
+    /// Send the arm home after the retract (default); `false` leaves it where it retracted to.
+    pub home: bool,
 }
 
 impl GripperPlace {

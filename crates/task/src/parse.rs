@@ -811,6 +811,7 @@ pub(crate) const STEP_KINDS: &[StepKindDef] = &[
             "frame",
             "tolerance",
             "level",
+            "home",
         ],
         parse: step_gripper_place,
     },
@@ -1080,12 +1081,14 @@ fn step_gripper_place(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R
     let tolerance = opt_positive(ctx, t, "tolerance", "a number > 0 (metres)")?
         .unwrap_or(GripperPlace::DEFAULT_TOLERANCE);
     let level = boolean(ctx, t, "level")?.unwrap_or(false);
+    let home = boolean(ctx, t, "home")?.unwrap_or(true);
     Ok(Step::GripperPlace(GripperPlace {
         grasp,
         target,
         frame,
         tolerance,
         level,
+        home,
     }))
 }
 

@@ -967,3 +967,30 @@ fn gripper_place_level_is_a_boolean() {
         s => panic!("parsed {s:?}"),
     }
 }
+
+#[test]
+fn gripper_place_home_is_a_boolean_on_by_default() {
+    let step = |home: &str| {
+        format!(
+            "{HEAD}{}\n[[steps]]\nkind = \"gripper_place\"\nobject = \"b\"\narm = \"left\"\ntarget = [0.4, 0.1, 0.8]\nhome = {home}\n",
+            object("b", "")
+        )
+    };
+    // As for `level`: the step from line 14, `home` on line 19.
+    let d = err(&step("1"));
+    check(&d, "steps[1].home", 19, 8, &["true or false"]);
+    let t = parse_task_str(&step("false"), Path::new("tasks/ok.toml")).expect("parses");
+    match &t.steps[1] {
+        wbhold_task::Step::GripperPlace(p) => assert!(!p.home),
+        s => panic!("parsed {s:?}"),
+    }
+    let t = parse_task_str(
+        &step("true").replace("home = true\n", ""),
+        Path::new("tasks/ok.toml"),
+    )
+    .expect("parses");
+    match &t.steps[1] {
+        wbhold_task::Step::GripperPlace(p) => assert!(p.home, "home unless told otherwise"),
+        s => panic!("parsed {s:?}"),
+    }
+}

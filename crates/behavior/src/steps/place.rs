@@ -24,6 +24,8 @@ pub struct PlaceParams {
     pub tolerance: f64,
     /// Turn the gripper so that the object's z axis stands vertical before setting it down.
     pub level: bool,
+    /// Send the arm home after the retract.
+    pub home: bool,
 }
 
 /// The pinch site's world pose now.
@@ -176,10 +178,12 @@ pub fn gripper_place(robot: &mut Robot, p: &PlaceParams) -> Result<Vec<Stage>, F
         settle: 0.1,
         stop_when: None,
     });
-    stages.push(Stage::Home {
-        side,
-        duration: 1.5,
-    });
+    if p.home {
+        stages.push(Stage::Home {
+            side,
+            duration: 1.5,
+        });
+    }
     stages.push(Stage::Wait(0.3));
     let tol = p.tolerance;
     stages.push(Stage::Check(
@@ -255,6 +259,7 @@ impl Behavior for Place {
             target: robot.target_in_world(pl.frame, pl.target),
             tolerance: pl.tolerance,
             level: pl.level,
+            home: pl.home,
         };
         self.machine = StageMachine::new(gripper_place(robot, &params)?);
         Ok(())
