@@ -12,7 +12,7 @@ pins no sha256 for this file because its bytes depend on the torch version; the 
 the *input* instead: the upstream `amo_jit.pt` is git blob
 241f159ae433b3178a3b0efb4789adbfa699f9b5 (OpenTeleVision/AMO @ 6a2be3fc, ~17.8 MB).
 
-The exported graph has the signature wbhold expects (../shared/policies/amo/SPEC.md):
+The exported graph has the signature policies/amo.toml expects:
 inputs `obs` f32 [1, 1043] and `extra_hist` f32 [1, 2325], output `action` f32 [1, 15],
 opset 17, fixed shapes, legacy TorchScript exporter (dynamo=False). The script refuses a result
 in which `extra_hist` was pruned as unused, and, when onnxruntime is installed, compares the

@@ -1,9 +1,9 @@
 use std::path::PathBuf;
 
-/// Hint printed with every missing or wrong weights file.
-pub const WEIGHTS_HINT: &str = "set WBHOLD_POLICIES to a folder laid out like ../shared/policies \
-(homie/homie_policy.onnx, amo/adapter.onnx, amo/amo_policy.onnx), or pass the folder explicitly \
-(PolicyDir::at)";
+/// Hint printed with every missing or wrong weights file: what a user can do about it.
+pub const WEIGHTS_HINT: &str = "run `python3 scripts/setup.py` to fetch HOMIE's weights into \
+.deps/policies, or set WBHOLD_POLICIES to a folder holding homie/deploy.onnx (and, for AMO, \
+amo/adapter.onnx and amo/amo_policy.onnx); policies/README.md says where each file comes from";
 
 /// A manifest that cannot be read, parsed or validated. Every variant names the file; semantic
 /// errors also name the field (`joints[3].kp`, `observation.frame[6].joints`, ...).

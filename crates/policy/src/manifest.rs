@@ -291,10 +291,25 @@ pub struct NetworkSpec {
     /// Where the file comes from upstream (printed when it is missing or wrong).
     #[serde(default)]
     pub upstream: String,
-    /// The network inputs, each a concatenation of blocks.
+    /// Other copies of the same network that are accepted, in order, when `file` is absent
+    /// (e.g. an earlier converted copy with renamed inputs). Each is checked against its own
+    /// sha256.
+    #[serde(default)]
+    pub alternatives: Vec<AlternativeFile>,
+    /// The network inputs, each a concatenation of blocks. When the file and the manifest both
+    /// have a single input, the names need not agree (the file's is read at load time).
     pub inputs: Vec<InputSpec>,
-    /// Name of the output (`[1, action.joints.len()]`).
+    /// Name of the output (`[1, action.joints.len()]`); like a single input, a single output is
+    /// taken whatever the file calls it.
     pub output: String,
+}
+
+/// `[[network.alternatives]]`: another accepted copy of the network.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AlternativeFile {
+    pub file: PathBuf,
+    pub sha256: String,
 }
 
 /// One network input (shape `[1, n]`, f32).
@@ -769,6 +784,14 @@ impl Manifest {
     fn validate_network(&self) -> Result<(), ManifestError> {
         let n = &self.network;
         validate_file(self, "network", &n.file, n.sha256.as_deref())?;
+        for (i, alt) in n.alternatives.iter().enumerate() {
+            validate_file(
+                self,
+                &format!("network.alternatives[{i}]"),
+                &alt.file,
+                Some(&alt.sha256),
+            )?;
+        }
         if n.output.trim().is_empty() {
             return Err(self.invalid("network.output", "must not be empty"));
         }

@@ -52,7 +52,9 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
         .collect()
 }
 
-/// Reads a weights file and checks its sha256 (when the manifest gives one).
+/// Reads a weights file and checks its sha256 (when the manifest gives one). When the file is
+/// absent, the `alternatives` (file, sha256) are tried in order; if none is there either, the
+/// error names the first.
 pub(crate) fn read_weights(
     manifest: &Manifest,
     section: &str,
@@ -60,18 +62,34 @@ pub(crate) fn read_weights(
     file: &Path,
     sha256: Option<&str>,
     upstream: &str,
+    alternatives: &[(&Path, &str)],
 ) -> Result<(PathBuf, Vec<u8>), PolicyError> {
-    let path = dir.resolve(file);
+    let primary = dir.resolve(file);
+    let (path, sha256, field) = if primary.is_file() {
+        (primary, sha256, section.to_string())
+    } else if let Some((i, (alt, sha))) = alternatives
+        .iter()
+        .enumerate()
+        .find(|(_, (alt, _))| dir.resolve(alt).is_file())
+    {
+        (
+            dir.resolve(alt),
+            Some(*sha),
+            format!("{section}.alternatives[{i}]"),
+        )
+    } else {
+        (primary, sha256, section.to_string())
+    };
     let upstream = if upstream.is_empty() {
         "see the manifest".to_string()
     } else {
         upstream.to_string()
     };
-    let info = |field: &str| {
+    let info = |f: &str| {
         Box::new(WeightsFile {
             path: path.clone(),
             manifest: manifest.source.clone(),
-            field: format!("{section}.{field}"),
+            field: format!("{field}.{f}"),
             upstream: upstream.clone(),
         })
     };
@@ -146,9 +164,17 @@ impl OnnxNet {
                 inputs.iter().map(|i| i.0).collect::<Vec<_>>()
             )));
         }
+        // One input on each side: the file's name is whatever its exporter chose (upstream
+        // HOMIE calls it `input`), so it is taken as the manifest's.
+        let single = names.len() == 1;
         let mut order = Vec::with_capacity(names.len());
         for (i, name) in names.iter().enumerate() {
-            let Some(k) = inputs.iter().position(|(n, _)| n == name) else {
+            let found = if single {
+                Some(0)
+            } else {
+                inputs.iter().position(|(n, _)| n == name)
+            };
+            let Some(k) = found else {
                 return Err(err(format!(
                     "input `{name}` of the file is not in the manifest (expected {:?})",
                     inputs.iter().map(|i| i.0).collect::<Vec<_>>()
@@ -157,8 +183,13 @@ impl OnnxNet {
             let len = inputs[k].1;
             // The declared width, when the file gives one, must match the manifest's layout.
             let fact = model.input_fact(i).map_err(|e| err(format!("{e:#}")))?;
-            if let Some(dims) = fact.shape.concretize()
-                && let Some(last) = dims.last().and_then(|d| d.to_i64().ok())
+            // (upstream files leave the batch symbolic: only the last dimension is compared)
+            if let Some(last) = fact
+                .shape
+                .dims()
+                .last()
+                .and_then(|d| d.concretize())
+                .and_then(|d| d.to_i64().ok())
                 && last != len as i64
             {
                 return Err(err(format!(
@@ -183,7 +214,7 @@ impl OnnxNet {
                     .unwrap_or_else(|| model.node(o.node).name.clone())
             })
             .collect();
-        if out_names.len() != 1 || out_names[0] != output.0 {
+        if out_names.len() != 1 {
             return Err(err(format!(
                 "the file has outputs {out_names:?}, the manifest expects [\"{}\"]",
                 output.0

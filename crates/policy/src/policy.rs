@@ -323,6 +323,11 @@ impl OnnxPolicy {
             &m.network.file,
             m.network.sha256.as_deref(),
             &m.network.upstream,
+            &m.network
+                .alternatives
+                .iter()
+                .map(|a| (a.file.as_path(), a.sha256.as_str()))
+                .collect::<Vec<_>>(),
         )?;
         let shapes: Vec<(&str, usize)> = input_names
             .iter()
@@ -338,8 +343,15 @@ impl OnnxPolicy {
         let adapter = match &m.adapter {
             None => None,
             Some(a) => {
-                let (path, bytes) =
-                    read_weights(m, "adapter", dir, &a.file, a.sha256.as_deref(), &a.upstream)?;
+                let (path, bytes) = read_weights(
+                    m,
+                    "adapter",
+                    dir,
+                    &a.file,
+                    a.sha256.as_deref(),
+                    &a.upstream,
+                    &[],
+                )?;
                 let terms = resolve(m, &a.terms);
                 let in_len: usize = a.terms.iter().map(|t| m.term_len(t)).sum();
                 let net = OnnxNet::load(&bytes, &path, &[(&a.input, in_len)], (&a.output, a.size))?;
@@ -376,6 +388,11 @@ impl OnnxPolicy {
         };
         p.reset();
         Ok(p)
+    }
+
+    /// The main network's weights file, as found (the manifest's `file` or an alternative).
+    pub fn weights_path(&self) -> &std::path::Path {
+        self.net.path()
     }
 
     /// The current frame (the last one built).

@@ -57,11 +57,16 @@ fn a_missing_weights_file_names_the_path_and_the_fix() {
         .expect_err("no weights there");
     assert!(matches!(err, PolicyError::WeightsMissing(_)), "{err:?}");
     let msg = err.to_string();
-    let want = dir.join("homie/homie_policy.onnx");
+    let want = dir.join("homie/deploy.onnx");
     assert!(msg.contains(&want.display().to_string()), "{msg}");
     assert!(msg.contains("WBHOLD_POLICIES"), "{msg}");
     assert!(msg.contains("OpenHomie"), "upstream source: {msg}");
     assert!(msg.contains("policies/homie.toml"), "{msg}");
+    assert!(msg.contains("scripts/setup.py"), "the fix: {msg}");
+    assert!(
+        !msg.contains("../shared"),
+        "nothing outside the repository: {msg}"
+    );
 
     // AMO's main network: the message says how to convert it.
     let err = OnnxPolicy::load(&Manifest::amo().expect("amo"), &common::policies())
@@ -78,10 +83,10 @@ fn a_wrong_sha256_is_refused() {
     let err = OnnxPolicy::load(&m, &common::policies()).expect_err("wrong sha256");
     let msg = err.to_string();
     assert!(matches!(err, PolicyError::WeightsCorrupt { .. }), "{msg}");
-    assert!(msg.contains("homie_policy.onnx"), "{msg}");
+    assert!(msg.contains("homie/deploy.onnx"), "{msg}");
     assert!(msg.contains(&"0".repeat(64)), "{msg}");
     assert!(
-        msg.contains("2bc02b50caf162e0"),
+        msg.contains("afe6363c83c8b9ab"),
         "actual sha256 shown: {msg}"
     );
     assert!(msg.contains("network.sha256"), "{msg}");
@@ -190,7 +195,7 @@ fn malformed_manifests_are_refused_with_file_and_field() {
         "{msg}"
     );
     // A malformed sha256.
-    let msg = parse_err(&homie.replace("sha256 = \"2bc0", "sha256 = \"XYZ"));
+    let msg = parse_err(&homie.replace("sha256 = \"afe6", "sha256 = \"XYZ"));
     assert!(msg.contains("network.sha256"), "{msg}");
     // heading_error without a gait section.
     let amo = wbhold_policy::manifest::AMO_TOML;
@@ -218,16 +223,19 @@ fn layout_and_rate_mismatches_are_refused() {
         .expect_err("wrong width")
         .to_string();
     assert!(
-        msg.contains("obs_history") && msg.contains("456") && msg.contains("380"),
+        msg.contains("`input`") && msg.contains("456") && msg.contains("380"),
         "{msg}"
     );
-    // A wrong input name.
-    let mut m = Manifest::homie().expect("homie");
-    m.network.inputs[0].name = "obs".into();
+    // A wrong input name where the file has several (one input is taken whatever its name).
+    let mut m = common::amo_standin_manifest();
+    m.network.inputs[0].name = "observation".into();
     let msg = OnnxPolicy::load(&m, &common::policies())
         .expect_err("wrong name")
         .to_string();
-    assert!(msg.contains("obs_history"), "{msg}");
+    assert!(
+        msg.contains("`obs`") && msg.contains("observation"),
+        "{msg}"
+    );
     // 30 Hz does not divide 1 kHz.
     let mut m = Manifest::homie().expect("homie");
     m.timing.policy_hz = 30.0;

@@ -1,5 +1,6 @@
 //! The observation vectors built from a known, hand-set state match vectors computed here by
-//! hand from the SPECs (../shared/policies/{homie,amo}/SPEC.md), element by element; the
+//! hand from the upstream layouts (policies/homie.toml, policies/amo.toml and docs/models.md),
+//! element by element; the
 //! history and previous-action slots behave per SPEC over several steps.
 mod common;
 use wbhold_policy::{Command, Policy, PolicyInput, PolicyLegs};
@@ -158,7 +159,7 @@ fn homie_observation_of_a_hand_set_state() {
     legs.compute(&sim, &mut tau).expect("first policy step");
     let obs = legs
         .policy()
-        .network_input("obs_history")
+        .network_input("input")
         .expect("obs_history")
         .to_vec();
     assert_eq!(obs.len(), 456);
@@ -186,7 +187,7 @@ fn homie_observation_of_a_hand_set_state() {
     );
     legs.compute(&sim, &mut tau).expect("second policy step");
     assert_eq!(legs.policy().steps(), 2);
-    let obs2 = legs.policy().network_input("obs_history").expect("obs");
+    let obs2 = legs.policy().network_input("input").expect("obs");
     assert_close("obs_history[0..304]", &obs2[..304], &[0.0; 304], 0.0);
     assert_close("frame t−1", &obs2[304..380], &want, 1e-6);
     let want2 = homie_frame(cmd, &action1);
@@ -237,7 +238,7 @@ fn homie_history_is_oldest_first_with_previous_actions() {
         input.command.vx = 0.1 * step as f64;
         input.q[0] = -0.1 + 0.01 * step as f64;
         let a = p.step(&input).expect("step").to_vec();
-        let obs = p.network_input("obs_history").expect("obs").to_vec();
+        let obs = p.network_input("input").expect("obs").to_vec();
         let cur = obs[380..].to_vec();
         assert_eq!(cur[0], (0.2 * step as f64) as f32, "vx slot of step {step}");
         assert_eq!(
@@ -261,7 +262,7 @@ fn homie_history_is_oldest_first_with_previous_actions() {
     }
     p.reset();
     let a = p.step(&PolicyInput::new(27)).expect("step").to_vec();
-    let obs = p.network_input("obs_history").expect("obs");
+    let obs = p.network_input("input").expect("obs");
     assert!(
         obs[..380].iter().all(|v| *v == 0.0),
         "reset clears the history"

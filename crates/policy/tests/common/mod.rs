@@ -45,7 +45,7 @@ pub fn policies() -> PolicyDir {
 
 pub fn homie() -> OnnxPolicy {
     OnnxPolicy::load(&Manifest::homie().expect("homie.toml"), &policies())
-        .expect("HOMIE loads: set WBHOLD_POLICIES to ../shared/policies")
+        .expect("HOMIE loads: run scripts/setup.py or set WBHOLD_POLICIES")
 }
 
 /// The AMO manifest with its main network replaced by a random-weight stand-in of the same
