@@ -10,6 +10,13 @@
 3. Robot assets: `WBHOLD_ASSETS` if set, else `.deps/assets/`, filled from the upstream
    repositories at the pinned commits when absent. Either way every file is checked against
    `models/assets.sha256`.
+4. Locomotion policy weights: `WBHOLD_POLICIES` if set, else `.deps/policies/`, filled the same
+   way from `policies/weights.sha256` (HOMIE's `deploy.onnx` as published, and its licence, which
+   is printed: CC BY-NC 4.0, non-commercial use only). Never committed.
+
+`WBHOLD_MIRROR` (a folder or URL laid out like raw.githubusercontent.com, i.e.
+`owner/repo/commit/path`) replaces GitHub for both fetches: for machines without a route to it,
+and for the fresh-clone test, which fetches from a local mirror.
 
 Run it as often as you like: each step is skipped when its result is already in place.
 """
@@ -29,11 +36,15 @@ REPO = Path(__file__).resolve().parent.parent
 DEPS = REPO / ".deps"
 MUJOCO_VERSION = "3.17.0"
 MANIFEST = REPO / "models" / "assets.sha256"
-# Upstream raw-file roots for each source named in the manifest (used only when no local copy exists).
+WEIGHTS = REPO / "policies" / "weights.sha256"
+# The GitHub repository of each source named in the manifests (fetched only when no local copy
+# exists).
 SOURCES = {
-    "menagerie": "https://raw.githubusercontent.com/google-deepmind/mujoco_menagerie/{commit}/{path}",
-    "unitree_mujoco": "https://raw.githubusercontent.com/unitreerobotics/unitree_mujoco/{commit}/{path}",
+    "menagerie": "google-deepmind/mujoco_menagerie",
+    "unitree_mujoco": "unitreerobotics/unitree_mujoco",
+    "openhomie": "InternRobotics/OpenHomie",
 }
+RAW = "https://raw.githubusercontent.com"
 PY_PACKAGES = ["mcap==1.6.0", "mcap-protobuf-support==0.6.0", "foxglove-schemas-protobuf==0.4.0",
                "matplotlib==3.11.2"]
 
@@ -133,23 +144,63 @@ def setup_venv(wheel_dir: Path) -> None:
     stamp.write_text(wanted)
 
 
-def read_manifest():
+def read_manifest(manifest: Path):
     rows = []
-    for n, line in enumerate(MANIFEST.read_text().splitlines(), 1):
+    for n, line in enumerate(manifest.read_text().splitlines(), 1):
         if not line.strip() or line.startswith("#"):
             continue
         parts = line.split()
         if len(parts) != 4:
-            fail(f"{MANIFEST}:{n}: expected 'sha256 bytes path source:path'")
+            fail(f"{manifest}:{n}: expected 'sha256 bytes path source@commit:path'")
         digest, size, path, source = parts
         src_name, _, rest = source.partition("@")
         commit, _, up_path = rest.partition(":")
+        if src_name not in SOURCES:
+            fail(f"{manifest}:{n}: unknown source '{src_name}' (known: {', '.join(SOURCES)})")
         rows.append((digest, int(size), path, src_name, commit, up_path))
     return rows
 
 
+def upstream_url(src_name: str, commit: str, up_path: str) -> str:
+    base = os.environ.get("WBHOLD_MIRROR") or RAW
+    if "://" not in base:
+        base = Path(base).resolve().as_uri()
+    return f"{base.rstrip('/')}/{SOURCES[src_name]}/{commit}/{up_path}"
+
+
+def verified(p: Path, size: int, digest: str) -> bool:
+    return p.is_file() and p.stat().st_size == size and sha256(p) == digest
+
+
+def fetch_missing(rows, root: Path, what: str, env_var: str) -> int:
+    """Fetches every row that is absent or wrong under `root`, checking its sha256."""
+    fetched = 0
+    for digest, size, path, src_name, commit, up_path in rows:
+        p = root / path
+        if verified(p, size, digest):
+            continue
+        url = upstream_url(src_name, commit, up_path)
+        say(f"{what}: fetching {path} from {url}")
+        p.parent.mkdir(parents=True, exist_ok=True)
+        tmp = p.with_suffix(p.suffix + ".part")
+        try:
+            with urllib.request.urlopen(url, timeout=60) as r, open(tmp, "wb") as f:
+                shutil.copyfileobj(r, f)
+        except Exception as e:  # noqa: BLE001 - report any network failure the same way
+            tmp.unlink(missing_ok=True)
+            fail(f"could not fetch {url}: {e}\nSet {env_var} to a local copy, or WBHOLD_MIRROR to "
+                 "a mirror of the upstream repositories (owner/repo/commit/path).")
+        got = sha256(tmp)
+        if got != digest:
+            tmp.unlink()
+            fail(f"{url}: sha256 {got}, expected {digest} (pinned in the manifest)")
+        tmp.replace(p)
+        fetched += 1
+    return fetched
+
+
 def setup_assets() -> None:
-    rows = read_manifest()
+    rows = read_manifest(MANIFEST)
     env = os.environ.get("WBHOLD_ASSETS")
     if env:
         root = Path(env).resolve()
@@ -159,7 +210,7 @@ def setup_assets() -> None:
             p = root / path
             if not p.is_file():
                 bad.append(f"missing {p}")
-            elif p.stat().st_size != size or sha256(p) != digest:
+            elif not verified(p, size, digest):
                 bad.append(f"sha256 mismatch {p}")
         if bad:
             fail("WBHOLD_ASSETS does not hold the pinned assets:\n  " + "\n  ".join(bad[:20])
@@ -168,47 +219,45 @@ def setup_assets() -> None:
         say(f"assets: {len(rows)} files verified")
         return
     root = DEPS / "assets"
-    fetched = 0
-    for digest, size, path, src_name, commit, up_path in rows:
-        p = root / path
-        if p.is_file() and p.stat().st_size == size and sha256(p) == digest:
-            continue
-        url = SOURCES[src_name].format(commit=commit, path=up_path)
-        p.parent.mkdir(parents=True, exist_ok=True)
-        tmp = p.with_suffix(p.suffix + ".part")
-        try:
-            with urllib.request.urlopen(url, timeout=60) as r, open(tmp, "wb") as f:
-                shutil.copyfileobj(r, f)
-        except Exception as e:  # noqa: BLE001 - report any network failure the same way
-            fail(f"could not fetch {url}: {e}\nSet WBHOLD_ASSETS to a local copy of the assets.")
-        got = sha256(tmp)
-        if got != digest:
-            tmp.unlink()
-            fail(f"{url}: sha256 {got}, expected {digest}")
-        tmp.replace(p)
-        fetched += 1
+    fetched = fetch_missing(rows, root, "assets", "WBHOLD_ASSETS")
     say(f"assets: {len(rows)} files verified in {root} ({fetched} fetched)")
 
 
-def check_policies() -> None:
-    """Reports where the locomotion policies' weights come from. They are never downloaded or
-    committed (HOMIE's are CC BY-NC); walking needs them, standing does not."""
+# A hand-converted HOMIE copy (batch 1, I/O renamed) that policies/homie.toml also accepts.
+HOMIE_CONVERTED = "homie/homie_policy.onnx"
+
+
+def setup_policies() -> None:
+    rows = read_manifest(WEIGHTS)
     env = os.environ.get("WBHOLD_POLICIES")
-    root = Path(env) if env else DEPS / "policies"
-    homie = root / "homie" / "homie_policy.onnx"
-    if homie.is_file():
-        say(f"policies: HOMIE weights found in {root}")
+    if env:
+        root = Path(env).resolve()
+        bad = [f"sha256 mismatch {root / path}" for digest, size, path, *_ in rows
+               if (root / path).is_file() and not verified(root / path, size, digest)]
+        if bad:
+            fail("WBHOLD_POLICIES holds files that differ from policies/weights.sha256:\n  "
+                 + "\n  ".join(bad) + "\nUnset WBHOLD_POLICIES to fetch them into "
+                 ".deps/policies.")
+        if (root / "homie" / "deploy.onnx").is_file() or (root / HOMIE_CONVERTED).is_file():
+            say(f"policies: HOMIE weights found in WBHOLD_POLICIES={root}")
+        else:
+            say(f"policies: WBHOLD_POLICIES={root} has no homie/deploy.onnx: the walking tasks "
+                "will stop with an error naming it (unset WBHOLD_POLICIES to fetch it)")
     else:
-        say(f"policies: {homie} is absent: walk steps need HOMIE's weights; set WBHOLD_POLICIES "
-            "to a folder holding homie/homie_policy.onnx (see policies/homie.toml for the "
-            "upstream file and its sha256)")
+        root = DEPS / "policies"
+        fetched = fetch_missing(rows, root, "policies", "WBHOLD_POLICIES")
+        say(f"policies: {len(rows)} files verified in {root} ({fetched} fetched)")
+    licence = root / "homie" / "LICENSE"
+    say("policies: HOMIE's weights are licensed CC BY-NC 4.0 (non-commercial use only)"
+        + (f", see {licence}" if licence.is_file() else "")
+        + "; wbhold loads them, never redistributes them")
 
 
 def main() -> None:
     wheel_dir = setup_mujoco()
     setup_venv(wheel_dir)
     setup_assets()
-    check_policies()
+    setup_policies()
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 //! Locating the robot assets and checking them against `models/assets.sha256`.
 //!
 //! The project never ships the menagerie files. They live in the folder named by `WBHOLD_ASSETS`
-//! (CI points it at `../shared/assets`), or in `.deps/assets/` of the checkout, which
+//! (CI points it at its read-only copy), or in `.deps/assets/` of the checkout, which
 //! `scripts/setup.py` fills from upstream at the pinned commits.
 use crate::SimError;
 use sha2::{Digest, Sha256};
@@ -13,9 +13,9 @@ use std::sync::Mutex;
 /// The manifest: one `sha256  bytes  path  source` row per file.
 pub const MANIFEST: &str = include_str!("../../../models/assets.sha256");
 
-const HINT: &str = "set WBHOLD_ASSETS to a folder laid out like ../shared/assets \
-(unitree_g1/, robotiq_2f85/, ...), or run `python3 scripts/setup.py` to fetch the pinned files \
-into .deps/assets";
+const HINT: &str = "run `python3 scripts/setup.py` to fetch the pinned files into .deps/assets, \
+or set WBHOLD_ASSETS to a folder laid out like models/assets.sha256 lists them (unitree_g1/, \
+robotiq_2f85/, ...)";
 
 /// One manifest row.
 #[derive(Debug, Clone, PartialEq, Eq)]
