@@ -207,7 +207,11 @@ impl<D: Driver> Runner<D> {
             self.abort(&StopReason::Interrupted)?;
             return Ok(Some(StopReason::Interrupted));
         }
-        if let Err(e) = self.robot.tick() {
+        let ticked = self.robot.tick();
+        for message in wbhold_sim::take_warnings() {
+            self.note(Level::Warning, "mujoco", message)?;
+        }
+        if let Err(e) = ticked {
             let reason = match e {
                 RobotError::Sim(SimError::Unstable { reason, .. }) => StopReason::Unstable(reason),
                 other => return Err(other.into()),

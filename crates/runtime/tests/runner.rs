@@ -155,6 +155,13 @@ fn an_unstable_simulation_ends_the_run_cleanly_with_a_valid_log() {
         events.iter().any(|e| e.contains("run stopped: unstable")),
         "{events:?}"
     );
+    // MuJoCo's own message, through wbhold's handler, is there too.
+    assert!(
+        events
+            .iter()
+            .any(|e| e.contains("mujoco") && e.contains("Nan, Inf or huge value in QVEL")),
+        "{events:?}"
+    );
 }
 
 #[test]

@@ -11,6 +11,7 @@ pub mod desc;
 mod error;
 pub mod g1;
 mod kinematics;
+mod messages;
 mod model;
 pub mod scene;
 mod sim;
@@ -20,6 +21,7 @@ pub use assets::Assets;
 pub use desc::{EndEffector, ObjectSpec, PropKind, PropSpec, RobotBody, SceneDesc, Shape, Side};
 pub use error::SimError;
 pub use kinematics::Kinematics;
+pub use messages::take_warnings;
 pub use model::{GeomInfo, GeomKind, JointRef, Model, SensorRef};
 pub use sim::{ContactInfo, MUJOCO_VERSION, Sim, check_mujoco_version};
 

@@ -9,6 +9,8 @@ pub const MUJOCO_VERSION: &str = "3.17.0";
 
 /// Checks the linked MuJoCo library's version string.
 pub fn check_mujoco_version() -> Result<(), SimError> {
+    // Every path to a simulation passes here first: MuJoCo's messages go to our handler.
+    crate::messages::install_handler();
     // SAFETY: mj_versionString returns a static NUL-terminated string.
     let found = unsafe { std::ffi::CStr::from_ptr(mujoco_rs::mujoco_c::mj_versionString()) }
         .to_string_lossy()

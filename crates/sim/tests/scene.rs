@@ -116,3 +116,26 @@ fn the_23dof_body_composes_with_an_allegro_and_a_bare_wrist() {
         .expect("an Allegro actuator");
     assert!(sim.actuator_id("right_gripper_fingers_actuator").is_err());
 }
+
+#[test]
+fn a_mujoco_warning_reaches_the_caller_and_no_file_in_the_working_directory() {
+    let stray = std::env::current_dir().expect("cwd").join("MUJOCO_LOG.TXT");
+    let _ = std::fs::remove_file(&stray);
+    let mut sim = wbhold_sim::build(&assets(), &SceneDesc::default()).unwrap();
+    let _ = wbhold_sim::take_warnings();
+    // A velocity past MuJoCo's limit (1e10): it warns (and resets the state).
+    let base = sim.joint("floating_base_joint").unwrap();
+    sim.qvel_mut()[base.dof] = 1e12;
+    let stepped = sim.step();
+    assert!(
+        matches!(stepped, Err(SimError::Unstable { .. })),
+        "{stepped:?}"
+    );
+    let warnings = wbhold_sim::take_warnings();
+    assert!(
+        warnings.iter().any(|w| w.contains("QVEL")),
+        "MuJoCo's warning handed over: {warnings:?}"
+    );
+    assert!(wbhold_sim::take_warnings().is_empty(), "taken once");
+    assert!(!stray.exists(), "MuJoCo wrote {}", stray.display());
+}
