@@ -21,6 +21,7 @@ struct Cli {
 enum Command {
     /// Run a task file: simulate, log to MCAP, print a summary. Exit code 0 only on success.
     Run {
+        /// Task file (TOML), e.g. tasks/four.toml; its format: crates/task/README.md.
         task: PathBuf,
         /// MCAP log path (default: runs/<task>-<UTC time>.mcap); with --seeds, the folder of
         /// the logs (default runs/<task>-seeds-<UTC time>/).
@@ -66,14 +67,19 @@ enum Command {
     },
     /// Validate a task file (the parser, the JSON Schema, and composing its scene) without
     /// running it.
-    Check { task: PathBuf },
+    Check {
+        /// Task file (TOML) to check.
+        task: PathBuf,
+    },
     /// Print the task file's JSON Schema (or write it to --out).
     Schema {
+        /// Write the schema to this file instead of stdout.
         #[arg(long)]
         out: Option<PathBuf>,
     },
     /// Solve IK targets from a task's initial pose (reachability). Exit 0 only if all converged.
     Ik {
+        /// Task file whose initial pose the targets are solved from.
         task: PathBuf,
         /// JSON list of targets: [{"site", "frame": "world"|"pelvis"|"torso_link", "pos", "quat"?}].
         #[arg(long)]
@@ -94,7 +100,9 @@ enum Command {
     },
     /// Write the composed scene of a task as MJCF, loadable by MuJoCo's viewer and bindings.
     Scene {
+        /// Task file whose scene is composed.
         task: PathBuf,
+        /// MJCF file to write (its meshes are referenced from the assets folder).
         #[arg(long)]
         out: PathBuf,
     },
@@ -112,6 +120,7 @@ enum Experiment {
     HoldWalk(HoldWalkArgs),
     /// Table II: velocity tracking at vx = 1 m/s under loads at the pinch points.
     Velocity {
+        /// Output folder.
         #[arg(long)]
         out: PathBuf,
         /// Locomotion policy: homie or amo.
@@ -123,8 +132,10 @@ enum Experiment {
         /// Total loads (kg), split equally between the hands.
         #[arg(long, value_delimiter = ',', default_value = "0,0.5,1.0,1.5,2.0")]
         loads: Vec<f64>,
+        /// Task file giving the scene.
         #[arg(long, default_value = "tasks/stand.toml")]
         task: PathBuf,
+        /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
     },
@@ -223,7 +234,7 @@ struct ArmArgs {
     /// Output folder.
     #[arg(long)]
     out: PathBuf,
-    /// Task file giving the scene (default tasks/stand.toml).
+    /// Task file giving the scene.
     #[arg(long, default_value = "tasks/stand.toml")]
     task: PathBuf,
     /// Controller variants, comma-separated: full, no_vel_pid, pd.
@@ -305,10 +316,24 @@ fn main() -> std::process::ExitCode {
         Ok(true) => std::process::ExitCode::SUCCESS,
         Ok(false) => std::process::ExitCode::from(1),
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", one_line(&e));
             std::process::ExitCode::from(2)
         }
     }
+}
+
+/// The error and its causes on one line, `a: b: c`, leaving out a cause whose text the line
+/// already holds (library errors often print their source themselves).
+fn one_line(e: &anyhow::Error) -> String {
+    let mut line = e.to_string();
+    for cause in e.chain().skip(1) {
+        let text = cause.to_string();
+        if !line.contains(&text) {
+            line.push_str(": ");
+            line.push_str(&text);
+        }
+    }
+    line
 }
 
 fn real_main() -> Result<bool> {
@@ -430,14 +455,42 @@ fn real_main() -> Result<bool> {
             let assets = wbhold_sim::Assets::locate()?;
             wbhold_sim::build(&assets, &parsed.scene())
                 .with_context(|| format!("composing the scene of {}", task.display()))?;
+            // Runnable only with the policies' weights: load each as a run would.
+            let policies = parsed.policies();
+            for &name in &policies {
+                let manifest = match name {
+                    wbhold_task::PolicyName::Homie => wbhold_policy::Manifest::homie(),
+                    wbhold_task::PolicyName::Amo => wbhold_policy::Manifest::amo(),
+                }?;
+                wbhold_policy::OnnxPolicy::load(&manifest, &wbhold_policy::PolicyDir::locate())
+                    .with_context(|| {
+                        format!(
+                            "{} cannot run: it walks with {}",
+                            task.display(),
+                            name.as_str()
+                        )
+                    })?;
+            }
+            let walkers = if policies.is_empty() {
+                "none".to_string()
+            } else {
+                policies
+                    .iter()
+                    .map(|p| p.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+                    + " (weights verified)"
+            };
             println!(
-                "{}: ok — task `{}`, {} objects, {} props, {} steps, {:.1} s",
+                "{}: ok — task `{}`, {} objects, {} props, {} steps; fixed-duration steps {:.1} s, \
+                 expected run ≈ {:.1} s; walking policies: {walkers}",
                 task.display(),
                 parsed.task.name,
                 parsed.objects.len(),
                 parsed.props.len(),
                 parsed.steps.len(),
-                parsed.total_duration()
+                parsed.total_duration(),
+                parsed.expected_duration()
             );
             Ok(true)
         }

@@ -222,6 +222,8 @@ fn unstable_simulation_stops_cleanly_with_the_log_finalised() {
     let task = wbhold_task::parse_task_file(&path).unwrap();
     let (mut o, mcap) = opts("unstable_run", Some(10.0));
     o.task_path = path;
+    let stray = common::repo().join("MUJOCO_LOG.TXT");
+    let _ = std::fs::remove_file(&stray);
     let s = run_task(&task, &o).expect("an unstable run still returns a summary");
     assert!(!s.success);
     assert!(
@@ -233,6 +235,68 @@ fn unstable_simulation_stops_cleanly_with_the_log_finalised() {
     assert_eq!(report["ok"], true);
     let events = read_mcap(&mcap);
     assert!(events.contains_key("/events"));
+    // MuJoCo's own warning is in the log, and not in a file in the working directory.
+    if let Some(warning) = s.stop_reason.strip_prefix("unstable: MuJoCo warning: ") {
+        let texts = event_texts(&mcap);
+        assert!(
+            texts
+                .iter()
+                .any(|t| t.contains("mujoco") && t.contains("unstable")),
+            "MuJoCo's message ({warning}) on /events: {texts:?}"
+        );
+    }
+    assert!(!stray.exists(), "MuJoCo wrote {}", stray.display());
+}
+
+#[test]
+fn a_walking_task_without_its_weights_is_refused_by_check_and_leaves_no_log() {
+    let empty = common::scratch("no_weights");
+    let cli = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_wbhold"))
+            .args(args)
+            .env("WBHOLD_POLICIES", &empty)
+            .current_dir(common::repo())
+            .output()
+            .expect("spawn wbhold")
+    };
+    let one_error_line = |out: &std::process::Output| {
+        assert_eq!(out.status.code(), Some(2), "bad input: {out:?}");
+        let err = String::from_utf8_lossy(&out.stderr).trim().to_string();
+        assert_eq!(err.lines().count(), 1, "one line: {err}");
+        assert!(err.starts_with("error: "), "{err}");
+        let want = empty.join("homie/deploy.onnx");
+        assert!(err.contains(&want.display().to_string()), "the file: {err}");
+        assert!(err.contains("scripts/setup.py"), "the fix: {err}");
+        assert!(!err.contains("../shared"), "{err}");
+        err
+    };
+    let err = one_error_line(&cli(&["check", "tasks/walk.toml"]));
+    assert!(err.contains("cannot run"), "{err}");
+
+    let mcap = empty.join("walk.mcap");
+    let summary = empty.join("walk.json");
+    let out = cli(&[
+        "run",
+        "tasks/walk.toml",
+        "--quiet",
+        "--out",
+        mcap.to_str().expect("utf-8"),
+        "--summary",
+        summary.to_str().expect("utf-8"),
+    ]);
+    one_error_line(&out);
+    assert!(!mcap.exists(), "no log of a run that never ticked");
+    assert!(!summary.exists(), "no summary of it either");
+
+    // A task that does not walk needs no weights.
+    let out = cli(&["check", "tasks/stand.toml"]);
+    assert!(out.status.success(), "{out:?}");
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("walking policies: none"),
+        "{out:?}"
+    );
+    let out = cli(&["check", "tasks/four.toml"]);
+    assert_eq!(out.status.code(), Some(2), "four.toml walks with HOMIE");
 }
 
 #[test]

@@ -63,6 +63,15 @@ impl Locomotion {
         Ok(&mut self.policies[last].1)
     }
 
+    /// Loads `names` now (each once), so that a missing or wrong weights file is found before
+    /// the first tick instead of at the first walk.
+    pub fn preload(&mut self, sim: &Sim, names: &[PolicyName]) -> Result<(), RobotError> {
+        for &name in names {
+            self.legs(sim, name)?;
+        }
+        Ok(())
+    }
+
     /// Sets the walking policy's velocity command (heading frame), switching to the policy
     /// (with a fresh history) if the standing controller had the legs.
     pub fn set_command(

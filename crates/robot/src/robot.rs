@@ -428,6 +428,12 @@ impl Robot {
         &self.control
     }
 
+    /// Loads the walking policies `names` now (see [`TaskFile::policies`]): a missing or wrong
+    /// weights file fails here, before the first tick.
+    pub fn load_policies(&mut self, names: &[PolicyName]) -> Result<(), RobotError> {
+        self.locomotion.preload(&self.sim, names)
+    }
+
     /// Sets the walking policy's velocity command (heading frame), switching to the policy
     /// (with a fresh history) if the standing controller had the legs.
     pub fn set_walk_command(

@@ -41,7 +41,9 @@ impl Runner<Sequencer> {
         log: Option<(&Path, Option<Box<dyn Tap>>)>,
     ) -> Result<Runner<Sequencer>, RunError> {
         let assets = Assets::locate()?;
-        let robot = Robot::new(&assets, task)?;
+        let mut robot = Robot::new(&assets, task)?;
+        // Before the log exists: a task whose policy weights are missing leaves no log.
+        robot.load_policies(&task.policies())?;
         let log = match log {
             Some((path, tap)) => Some(McapLog::create(
                 path,
@@ -77,7 +79,8 @@ impl Runner<Sequencer> {
     /// steps; the log goes on, its times continuing from `offset_s`.
     pub fn reset(&mut self, task: &TaskFile, offset_s: f64) -> Result<(), RunError> {
         let assets = Assets::locate()?;
-        let robot = Robot::new(&assets, task)?;
+        let mut robot = Robot::new(&assets, task)?;
+        robot.load_policies(&task.policies())?;
         if let Some(log) = self.log_mut() {
             log.restart(&robot, &task.task.name, offset_s)?;
         }

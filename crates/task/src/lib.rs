@@ -211,6 +211,36 @@ impl TaskFile {
     pub fn expected_duration(&self) -> f64 {
         self.steps.iter().map(Step::expected_duration).sum()
     }
+
+    /// The locomotion policies the steps use, in the order of first use, each once: the
+    /// policy of every walk and turn, and for a `hold` with a base height the one walking
+    /// then (HOMIE when none walks yet). A run loads them before its first tick, so that
+    /// missing weights stop it before anything is simulated or logged.
+    pub fn policies(&self) -> Vec<PolicyName> {
+        let mut used: Vec<PolicyName> = Vec::new();
+        let mut walking: Option<PolicyName> = None;
+        for step in &self.steps {
+            let name = match step {
+                Step::Walk(w) => Some(w.policy),
+                Step::Turn { policy, .. } => Some(*policy),
+                Step::Hold {
+                    height: Some(_), ..
+                } => Some(walking.unwrap_or(PolicyName::Homie)),
+                Step::Stand { .. } => {
+                    walking = None;
+                    None
+                }
+                _ => None,
+            };
+            if let Some(n) = name {
+                walking = Some(n);
+                if !used.contains(&n) {
+                    used.push(n);
+                }
+            }
+        }
+        used
+    }
 }
 
 /// `[task]`

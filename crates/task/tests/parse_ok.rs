@@ -365,3 +365,33 @@ fn the_lowest_point_follows_the_objects_orientation() {
     let s = std::f64::consts::FRAC_1_SQRT_2;
     assert!((b.half_height_turned([s, 0.0, s]) - s * 0.07).abs() < 1e-12);
 }
+
+#[test]
+fn the_policies_a_task_walks_with_are_listed_in_order_of_first_use() {
+    use wbhold_task::PolicyName::{Amo, Homie};
+    let head = "[task]\nname = \"t\"\n";
+    let steps = |s: &str| ok(&format!("{head}{s}")).policies();
+    let walk = |p: &str| {
+        format!("[[steps]]\nkind = \"walk\"\nvx = 0.3\nduration = 1.0\npolicy = \"{p}\"\n")
+    };
+    let hold = "[[steps]]\nkind = \"hold\"\nduration = 1.0\n";
+    let squat = "[[steps]]\nkind = \"hold\"\nduration = 1.0\nheight = 0.6\n";
+    let stand = "[[steps]]\nkind = \"stand\"\nduration = 1.0\n";
+    let turn = "[[steps]]\nkind = \"turn\"\nangle_deg = 90.0\npolicy = \"amo\"\n";
+    assert!(steps(hold).is_empty(), "holding still needs no policy");
+    assert_eq!(steps(squat), [Homie], "a squat is HOMIE's when none walks");
+    assert_eq!(
+        steps(&format!("{}{squat}", walk("amo"))),
+        [Amo],
+        "the walking one squats"
+    );
+    assert_eq!(
+        steps(&format!("{}{stand}{squat}", walk("amo"))),
+        [Amo, Homie],
+        "after a stand, HOMIE again"
+    );
+    assert_eq!(
+        steps(&format!("{}{turn}{}", walk("homie"), walk("homie"))),
+        [Homie, Amo]
+    );
+}
