@@ -683,3 +683,40 @@ fn a_stalled_client_holds_up_neither_the_simulation_nor_other_clients() {
         summary.sim_time_s
     );
 }
+
+#[test]
+fn the_shipped_layout_has_a_button_for_every_service_and_none_other() {
+    let layout: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(common::repo().join("foxglove/layout.json")).expect("layout"),
+    )
+    .expect("layout is JSON");
+    let mut buttons: Vec<String> = Vec::new();
+    for (id, panel) in layout["configById"].as_object().expect("configById") {
+        if !id.starts_with("CallService!") {
+            continue;
+        }
+        let name = panel["serviceName"].as_str().expect("serviceName");
+        let request = panel["requestPayload"].as_str().expect("requestPayload");
+        // Each button's request is one its service accepts.
+        if name == "/set_walk" {
+            let cmd = wbhold::serve::parse_walk_request(request.as_bytes())
+                .unwrap_or_else(|e| panic!("{id}: {e}"));
+            assert!(cmd[0] > 0.0, "{id} walks forward: {cmd:?}");
+        } else {
+            assert_eq!(request.trim(), "{}", "{id}");
+        }
+        // And the panel is placed in the layout, not only configured.
+        assert!(
+            layout["layout"].to_string().contains(&format!("\"{id}\"")),
+            "{id} is configured but not in the layout tree"
+        );
+        buttons.push(name.to_string());
+    }
+    buttons.sort();
+    let mut services: Vec<String> = wbhold::serve::service_names()
+        .into_iter()
+        .map(str::to_string)
+        .collect();
+    services.sort();
+    assert_eq!(buttons, services);
+}

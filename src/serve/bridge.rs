@@ -293,15 +293,8 @@ pub(crate) fn services(commands: &Commands) -> Vec<Service> {
                 ),
             )
     };
-    let triggers: [(&str, Command); 5] = [
-        ("/start_task", Command::StartTask),
-        ("/pause", Command::Pause),
-        ("/resume", Command::Resume),
-        ("/reset", Command::Reset),
-        ("/stand", Command::Stand),
-    ];
     let mut out = Vec::new();
-    for (name, cmd) in triggers {
+    for (name, cmd) in TRIGGERS {
         let c = commands.clone();
         let service = name.to_string();
         out.push(
@@ -319,7 +312,7 @@ pub(crate) fn services(commands: &Commands) -> Vec<Service> {
     }
     let c = commands.clone();
     out.push(
-        Service::builder("/set_walk", schema("wbhold.SetWalk", WALK_SCHEMA)).handler_fn(
+        Service::builder(SET_WALK, schema("wbhold.SetWalk", WALK_SCHEMA)).handler_fn(
             move |req: Request| -> Result<Vec<u8>, String> {
                 match parse_walk_request(req.payload()) {
                     Ok(cmd) => queue(&c, Command::Walk { cmd, teleop: false }, "/set_walk"),
@@ -344,4 +337,25 @@ fn queue(c: &Commands, cmd: Command, service: &str) -> Result<Vec<u8>, String> {
     } else {
         Err("busy: the simulation's command queue is full, try again".into())
     }
+}
+
+/// The services without arguments, and the command each queues.
+const TRIGGERS: [(&str, Command); 5] = [
+    ("/start_task", Command::StartTask),
+    ("/pause", Command::Pause),
+    ("/resume", Command::Resume),
+    ("/reset", Command::Reset),
+    ("/stand", Command::Stand),
+];
+
+/// The service that sets a walk command (`{"vx", "vy", "yaw_rate"}`).
+const SET_WALK: &str = "/set_walk";
+
+/// Every service `wbhold serve` advertises (the shipped layout has a button for each).
+pub fn service_names() -> Vec<&'static str> {
+    TRIGGERS
+        .iter()
+        .map(|(name, _)| *name)
+        .chain([SET_WALK])
+        .collect()
 }

@@ -14,7 +14,7 @@ mod bridge;
 mod commands;
 mod pacing;
 
-pub use bridge::CLIENT_BACKLOG;
+pub use bridge::{CLIENT_BACKLOG, service_names};
 pub use commands::{Command, TELEOP_TIMEOUT, TELEOP_TOPIC, parse_twist, parse_walk_request};
 
 use bridge::{

@@ -122,12 +122,31 @@ fn check(robot: &Robot, task: &TaskFile, holds: &Holds, c: &Criterion) -> (bool,
                 ok,
                 format!(
                     "{at}: {:.3}, {:.3} m from `{name}`'s centre (footprint ±{hx:.3}, ±{hy:.3}), \
-                     bottom {:.3} m above its surface",
+                     bottom {} mm above its surface",
                     l[0],
                     l[1],
-                    bottom - surface
+                    signed_mm(bottom - surface)
                 ),
             )
         }
+    }
+}
+
+/// Metres as millimetres with one decimal, without a "-0.0" for a value that rounds to zero.
+fn signed_mm(m: f64) -> String {
+    let mm = (m * 1000.0 * 10.0).round() / 10.0;
+    format!("{:.1}", if mm == 0.0 { 0.0 } else { mm })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::signed_mm;
+
+    #[test]
+    fn millimetres_that_round_to_zero_have_no_sign() {
+        assert_eq!(signed_mm(-0.00004), "0.0");
+        assert_eq!(signed_mm(0.00004), "0.0");
+        assert_eq!(signed_mm(-0.0012), "-1.2");
+        assert_eq!(signed_mm(0.0305), "30.5");
     }
 }

@@ -88,7 +88,13 @@ pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError>
             if let Some(pb) = &progress
                 && runner.ticks().is_multiple_of(100)
             {
-                pb.set_position(runner.ticks());
+                // Simulated milliseconds; the expected duration is an estimate (walks by
+                // distance), so the bar grows when the run outlasts it.
+                let ms = (runner.robot().time() * 1000.0).round() as u64;
+                if ms > pb.length().unwrap_or(0) {
+                    pb.set_length(ms);
+                }
+                pb.set_position(ms);
             }
         }
         Ok(())
@@ -119,7 +125,12 @@ pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError>
     let held = runner.driver().holds().list().to_vec();
     let end = runner.finish(&reason, loop_result)?;
     if let Some(pb) = progress {
-        pb.finish_and_clear();
+        // The run is over: the bar ends full at the simulated time reached, wherever the
+        // estimate put its end.
+        let ms = (end.robot.sim().time() * 1000.0).round() as u64;
+        pb.set_length(ms.max(1));
+        pb.set_position(ms.max(1));
+        pb.finish();
     }
     let robot = &end.robot;
     let sim = robot.sim();

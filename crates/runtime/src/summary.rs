@@ -63,10 +63,8 @@ impl Summary {
             self.sim_time_s, self.wall_time_s, self.real_time_factor
         );
         s += &format!(
-            "  fell: {}   pelvis drift after 1 s: {:.1} mm   pelvis z: {:.3} m\n",
-            self.fell,
-            self.max_pelvis_drift_m * 1000.0,
-            self.pelvis_end[2]
+            "  fell: {}   pelvis: up to {:.3} m from where it stood at 1 s, ends at z {:.3} m\n",
+            self.fell, self.max_pelvis_drift_m, self.pelvis_end[2]
         );
         for st in &self.steps {
             let end = st
