@@ -941,56 +941,53 @@ fn an_under_arm_hold_needs_a_gripper_on_the_inserting_arm() {
     assert!(d.message.contains("left arm's end-effector"), "{d}");
 }
 
-#[test]
-fn gripper_place_level_is_a_boolean() {
-    let step = |level: &str| {
+/// A boolean key of `gripper_place`: a non-boolean is refused at its line and column, and
+/// `read` gives the parsed value, which is `default` when the key is left out.
+fn gripper_place_flag(
+    key: &str,
+    bad: &str,
+    default: bool,
+    read: fn(&wbhold_task::GripperPlace) -> bool,
+) {
+    let step = |value: &str| {
         format!(
-            "{HEAD}{}\n[[steps]]\nkind = \"gripper_place\"\nobject = \"b\"\narm = \"left\"\ntarget = [0.4, 0.1, 0.8]\nlevel = {level}\n",
+            "{HEAD}{}\n[[steps]]\nkind = \"gripper_place\"\nobject = \"b\"\narm = \"left\"\ntarget = [0.4, 0.1, 0.8]\n{key} = {value}\n",
             object("b", "")
         )
     };
-    // HEAD 6 lines, the object 6 + a blank, the step from line 14: `level` on line 19.
-    let d = err(&step("\"yes\""));
-    check(&d, "steps[1].level", 19, 9, &["true or false"]);
-    let t = parse_task_str(&step("true"), Path::new("tasks/ok.toml")).expect("parses");
-    match &t.steps[1] {
-        wbhold_task::Step::GripperPlace(p) => assert!(p.level),
+    // HEAD 6 lines, the object 6 + a blank, the step from line 14: the key on line 19, its
+    // value after `key = `.
+    let d = err(&step(bad));
+    check(
+        &d,
+        &format!("steps[1].{key}"),
+        19,
+        key.len() + 4,
+        &["true or false"],
+    );
+    let parsed = |src: String| match parse_task_str(&src, Path::new("tasks/ok.toml"))
+        .expect("parses")
+        .steps
+        .remove(1)
+    {
+        wbhold_task::Step::GripperPlace(p) => read(&p),
         s => panic!("parsed {s:?}"),
-    }
-    let t = parse_task_str(
-        &step("false").replace("level = false\n", ""),
-        Path::new("tasks/ok.toml"),
-    )
-    .expect("parses");
-    match &t.steps[1] {
-        wbhold_task::Step::GripperPlace(p) => assert!(!p.level, "off unless asked"),
-        s => panic!("parsed {s:?}"),
-    }
+    };
+    assert_eq!(
+        parsed(step(&(!default).to_string())),
+        !default,
+        "{key} given"
+    );
+    let without = step("x").replace(&format!("{key} = x\n"), "");
+    assert_eq!(parsed(without), default, "{key} left out");
+}
+
+#[test]
+fn gripper_place_level_is_a_boolean_off_by_default() {
+    gripper_place_flag("level", "\"yes\"", false, |p| p.level);
 }
 
 #[test]
 fn gripper_place_home_is_a_boolean_on_by_default() {
-    let step = |home: &str| {
-        format!(
-            "{HEAD}{}\n[[steps]]\nkind = \"gripper_place\"\nobject = \"b\"\narm = \"left\"\ntarget = [0.4, 0.1, 0.8]\nhome = {home}\n",
-            object("b", "")
-        )
-    };
-    // As for `level`: the step from line 14, `home` on line 19.
-    let d = err(&step("1"));
-    check(&d, "steps[1].home", 19, 8, &["true or false"]);
-    let t = parse_task_str(&step("false"), Path::new("tasks/ok.toml")).expect("parses");
-    match &t.steps[1] {
-        wbhold_task::Step::GripperPlace(p) => assert!(!p.home),
-        s => panic!("parsed {s:?}"),
-    }
-    let t = parse_task_str(
-        &step("true").replace("home = true\n", ""),
-        Path::new("tasks/ok.toml"),
-    )
-    .expect("parses");
-    match &t.steps[1] {
-        wbhold_task::Step::GripperPlace(p) => assert!(p.home, "home unless told otherwise"),
-        s => panic!("parsed {s:?}"),
-    }
+    gripper_place_flag("home", "1", true, |p| p.home);
 }

@@ -18,7 +18,7 @@ use crate::stage::{Condition, GripWait, JointsFn, KeypointFn, Stage, StageMachin
 use crate::steps::wrist_torso::torso_face;
 use wbhold_control::{AdmittanceParams, GripMode};
 use wbhold_kin::Pose;
-use wbhold_kin::frames::{Heading, yaw_of_quat};
+use wbhold_kin::frames::{self, Heading, yaw_of_quat};
 use wbhold_robot::{ArmFrame, Contact, Keypoint, Robot};
 use wbhold_sim::{Shape, Side};
 use wbhold_task::{HoldAt, Strategy, UnderArmHold};
@@ -289,21 +289,10 @@ fn backed_off(p: Pose, d: f64) -> Pose {
 /// pelvis' origin).
 fn turned_about_pelvis(robot: &Robot, p: Pose, angle: f64) -> Pose {
     let c = robot.sim().xpos(robot.index().pelvis);
-    let (sn, cs) = angle.sin_cos();
-    let d = [p.pos[0] - c[0], p.pos[1] - c[1]];
-    let r = p.rot;
-    let mut rot = r;
-    for col in 0..3 {
-        rot[col] = cs * r[col] - sn * r[3 + col];
-        rot[3 + col] = sn * r[col] + cs * r[3 + col];
-    }
+    let d = frames::rotate_yaw(angle, [p.pos[0] - c[0], p.pos[1] - c[1], 0.0]);
     Pose {
-        pos: [
-            c[0] + cs * d[0] - sn * d[1],
-            c[1] + sn * d[0] + cs * d[1],
-            p.pos[2],
-        ],
-        rot,
+        pos: [c[0] + d[0], c[1] + d[1], p.pos[2]],
+        rot: frames::mat_mul(&frames::rot_z(angle), &p.rot),
     }
 }
 
