@@ -32,7 +32,7 @@ enum Command {
         #[arg(long)]
         seeds: Option<String>,
         /// Worker threads of a --seeds sweep (default: all cores).
-        #[arg(long)]
+        #[arg(long, value_parser = threads_parser())]
         threads: Option<usize>,
         /// Write the run summary as JSON here.
         #[arg(long)]
@@ -136,7 +136,7 @@ enum Experiment {
         #[arg(long, default_value = "tasks/stand.toml")]
         task: PathBuf,
         /// Worker threads (default: all cores).
-        #[arg(long)]
+        #[arg(long, value_parser = threads_parser())]
         threads: Option<usize>,
     },
 }
@@ -178,7 +178,7 @@ struct GraspPlaceArgs {
     #[arg(long, value_delimiter = ',', value_name = "MIN,MAX", default_values_t = wbhold::experiments::grasp_place::POSE_Y)]
     pose_y: Vec<f64>,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = threads_parser())]
     threads: Option<usize>,
     /// Run only shard K of N (1-based): the jobs with index i % N == K-1.
     #[arg(long)]
@@ -218,7 +218,7 @@ struct HoldWalkArgs {
     #[arg(long)]
     fig7_weight: Option<u32>,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = threads_parser())]
     threads: Option<usize>,
     /// Run only shard K of N (1-based): the jobs with index i % N == K-1.
     #[arg(long)]
@@ -244,7 +244,7 @@ struct ArmArgs {
     #[arg(long, default_value_t = 100.0)]
     ik_rate: f64,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = threads_parser())]
     threads: Option<usize>,
 }
 
@@ -284,6 +284,11 @@ fn parse_strategies(names: &[String]) -> Result<Vec<wbhold_task::Strategy>> {
 fn parse_shard(s: Option<&str>) -> Result<Option<wbhold::experiments::shard::Shard>> {
     Ok(s.map(wbhold::experiments::shard::Shard::parse)
         .transpose()?)
+}
+
+/// `--threads`: at least one.
+fn threads_parser() -> clap::builder::RangedU64ValueParser<usize> {
+    clap::builder::RangedU64ValueParser::<usize>::new().range(1..)
 }
 
 /// `--threads`, or every core.

@@ -720,3 +720,57 @@ fn the_shipped_layout_has_a_button_for_every_service_and_none_other() {
     services.sort();
     assert_eq!(buttons, services);
 }
+
+#[test]
+fn the_slowest_rate_still_stops_on_sigterm_and_an_absurd_one_is_refused() {
+    // At --rate 0.001 one simulated millisecond takes a wall second: the loop must not sleep
+    // through the signal.
+    let dir = common::scratch("serve_slow");
+    let mcap = dir.join("slow.mcap");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_wbhold"))
+        .args(["serve", "--port", "0", "--rate", "0.001", "--out"])
+        .arg(&mcap)
+        .current_dir(common::repo())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn wbhold serve");
+    let mut out = BufReader::new(child.stdout.take().expect("stdout"));
+    let mut line = String::new();
+    out.read_line(&mut line).expect("first line");
+    assert!(line.contains("listening"), "{line}");
+    std::thread::sleep(Duration::from_millis(1500));
+    let status = std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
+    let t0 = Instant::now();
+    let code = loop {
+        if let Some(code) = child.try_wait().expect("wait") {
+            break code;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(10),
+            "the daemon at --rate 0.001 did not stop within 10 s of SIGTERM"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(code.success(), "exit status {code}");
+    // A second and a half is 1.5 ms of simulation: before the first 10 ms snapshot, so the
+    // finalised log holds the scene and the events.
+    let check = std::process::Command::new(common::venv_python())
+        .arg(common::repo().join("tests/validate_mcap.py"))
+        .arg(&mcap)
+        .args(["--expect-topics", "/scene,/events"])
+        .output()
+        .expect("run validate_mcap.py");
+    assert!(check.status.success(), "{check:?}");
+
+    for rate in ["1e-308", "0.0009", "0", "101", "nan"] {
+        let out = common::wbhold(&["serve", "--port", "0", "--rate", rate]);
+        assert_eq!(out.status.code(), Some(2), "--rate {rate}: {out:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+        assert!(err.contains("--rate must be in [0.001, 100]"), "{err}");
+    }
+}

@@ -108,3 +108,33 @@ fn nonexistent_task_file_is_a_clear_error() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("tasks/does_not_exist.toml"), "{err}");
 }
+
+#[test]
+fn zero_worker_threads_are_refused() {
+    for args in [
+        &[
+            "run",
+            "tasks/stand.toml",
+            "--seeds",
+            "1..2",
+            "--threads",
+            "0",
+        ][..],
+        &[
+            "experiment",
+            "reach",
+            "--out",
+            "/nonexistent",
+            "--threads",
+            "0",
+        ][..],
+    ] {
+        let out = common::wbhold(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("'0'") && err.contains("--threads"),
+            "{args:?}: {err}"
+        );
+    }
+}

@@ -159,13 +159,18 @@ pub struct Serve {
     port: u16,
 }
 
+/// The slowest `--rate`: a millisecond tick then takes a wall second.
+pub const MIN_RATE: f64 = 0.001;
+/// The fastest `--rate`.
+pub const MAX_RATE: f64 = 100.0;
+
 impl Serve {
     /// Parses the task, starts the WebSocket server (the port is bound when this returns),
     /// builds the robot and opens the MCAP log.
     pub fn start(opts: ServeOptions) -> Result<Serve, ServeError> {
-        if !(opts.rate.is_finite() && opts.rate > 0.0 && opts.rate <= 100.0) {
+        if !(opts.rate.is_finite() && (MIN_RATE..=MAX_RATE).contains(&opts.rate)) {
             return Err(ServeError::Option(format!(
-                "--rate must be in (0, 100], got {}",
+                "--rate must be in [{MIN_RATE}, {MAX_RATE}] simulated seconds per wall second, got {}",
                 opts.rate
             )));
         }
@@ -403,6 +408,9 @@ impl Serve {
                     pacer.reanchor(self.runner.robot().time());
                     continue;
                 }
+                if pacer.wait(self.runner.robot().time()) {
+                    continue;
+                }
                 if teleop_until.is_some_and(|t| Instant::now() > t) {
                     teleop_until = None;
                     self.runner.robot_mut().keep_still()?;
@@ -420,8 +428,6 @@ impl Serve {
                     };
                     self.note(Level::Error, "failure", message)?;
                 }
-
-                pacer.pace(self.runner.robot().time());
             }
             Ok(())
         })();
