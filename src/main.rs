@@ -454,8 +454,7 @@ fn real_main() -> Result<bool> {
         }
         Command::Check { task } => {
             let parsed = wbhold_task::parse_task_file(&task)?;
-            let src = std::fs::read_to_string(&task)
-                .with_context(|| format!("reading {}", task.display()))?;
+            let src = wbhold_task::read_task_source(&task)?;
             wbhold_task::check_schema(&src, &task)?;
             let assets = wbhold_sim::Assets::locate()?;
             wbhold_sim::build(&assets, &parsed.scene())

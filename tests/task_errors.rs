@@ -138,3 +138,60 @@ fn zero_worker_threads_are_refused() {
         );
     }
 }
+
+#[test]
+fn a_task_path_that_is_not_a_regular_file_is_refused_at_once() {
+    let dir = common::scratch("not_a_file");
+    let fifo = dir.join("pipe.toml");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("mkfifo");
+    assert!(made.success());
+    let big = dir.join("big.toml");
+    std::fs::write(&big, "# padding\n".repeat(120_000)).expect("write");
+    let cases = [
+        (dir.clone(), "a directory"),
+        (fifo, "a FIFO"),
+        ("/dev/zero".into(), "a device"),
+        ("/dev/urandom".into(), "a device"),
+        (big, "larger than 1048576 bytes"),
+    ];
+    for (path, why) in cases {
+        for cmd in ["check", "run"] {
+            let mut args = vec![cmd, path.to_str().expect("utf-8")];
+            if cmd == "run" {
+                args.push("--quiet");
+            }
+            let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_wbhold"))
+                .args(&args)
+                .current_dir(common::repo())
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .expect("spawn wbhold");
+            let t0 = std::time::Instant::now();
+            while child.try_wait().expect("wait").is_none() {
+                if t0.elapsed().as_secs() > 10 {
+                    let _ = child.kill();
+                    panic!("wbhold {cmd} {} still running after 10 s", path.display());
+                }
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+            let out = child.wait_with_output().expect("output");
+            assert_eq!(
+                out.status.code(),
+                Some(2),
+                "{cmd} {}: {out:?}",
+                path.display()
+            );
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+            assert!(
+                err.contains(&path.display().to_string()) && err.contains(why),
+                "{cmd} {}: {err}",
+                path.display()
+            );
+        }
+    }
+}

@@ -55,6 +55,12 @@ pub enum TaskError {
         #[source]
         source: std::io::Error,
     },
+    /// The path is not a regular file.
+    #[error("{}: is {kind}, not a task file (a regular TOML file)", path.display())]
+    NotAFile { path: PathBuf, kind: &'static str },
+    /// The file is larger than a task file can be.
+    #[error("{}: larger than {limit} bytes, not a task file", path.display())]
+    TooLarge { path: PathBuf, limit: u64 },
     /// The file was read but is not a valid task file.
     #[error("{0}")]
     Invalid(Box<Diagnostic>),
@@ -72,7 +78,10 @@ impl TaskError {
     pub fn diagnostic(&self) -> Option<&Diagnostic> {
         match self {
             TaskError::Invalid(d) => Some(d),
-            TaskError::Io { .. } | TaskError::Schema { .. } => None,
+            TaskError::Io { .. }
+            | TaskError::NotAFile { .. }
+            | TaskError::TooLarge { .. }
+            | TaskError::Schema { .. } => None,
         }
     }
 }

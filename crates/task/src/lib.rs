@@ -37,11 +37,66 @@ pub use error::{Diagnostic, TaskError};
 /// I/O failures become [`TaskError::Io`] naming `path`; everything else is a
 /// [`TaskError::Invalid`] diagnostic with line, column and field path.
 pub fn parse_task_file(path: &Path) -> Result<TaskFile, TaskError> {
-    let src = std::fs::read_to_string(path).map_err(|source| TaskError::Io {
+    let src = read_task_source(path)?;
+    parse_task_str(&src, path)
+}
+
+/// The largest task file read (bytes); the shipped ones are a few kB.
+pub const MAX_TASK_BYTES: u64 = 1 << 20;
+
+/// A task file's text: only a regular file (not a directory, FIFO, device or socket, which
+/// could block or never end) of at most [`MAX_TASK_BYTES`].
+pub fn read_task_source(path: &Path) -> Result<String, TaskError> {
+    use std::io::Read as _;
+    let io = |source| TaskError::Io {
         path: path.to_path_buf(),
         source,
-    })?;
-    parse_task_str(&src, path)
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        return Err(TaskError::NotAFile {
+            path: path.to_path_buf(),
+            kind: file_kind(&meta),
+        });
+    }
+    let too_large = || TaskError::TooLarge {
+        path: path.to_path_buf(),
+        limit: MAX_TASK_BYTES,
+    };
+    if meta.len() > MAX_TASK_BYTES {
+        return Err(too_large());
+    }
+    let mut src = String::new();
+    std::fs::File::open(path)
+        .map_err(io)?
+        .take(MAX_TASK_BYTES + 1)
+        .read_to_string(&mut src)
+        .map_err(io)?;
+    if src.len() as u64 > MAX_TASK_BYTES {
+        return Err(too_large());
+    }
+    Ok(src)
+}
+
+fn file_kind(meta: &std::fs::Metadata) -> &'static str {
+    let t = meta.file_type();
+    if t.is_dir() {
+        return "a directory";
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt as _;
+        if t.is_fifo() {
+            return "a FIFO";
+        }
+        if t.is_char_device() || t.is_block_device() {
+            return "a device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    "not a regular file"
 }
 
 /// Validate task-file source text. `path` is only used in error messages.

@@ -217,7 +217,7 @@ fn mutated_task_files_never_panic() {
                     samples.push(d.to_string());
                 }
             }
-            Err(e @ (TaskError::Io { .. } | TaskError::Schema { .. })) => panic!("unexpected {e}"),
+            Err(e) => panic!("unexpected {e}"),
         }
     }
     eprintln!(
