@@ -41,6 +41,19 @@ pub fn parse_task_file(path: &Path) -> Result<TaskFile, TaskError> {
     parse_task_str(&src, path)
 }
 
+/// A multi-line message (TOML's, with its source snippet) as one line: the snippet's lines
+/// (`4 | seed = …`, `  |   ^^^`) left out, the rest joined.
+fn one_line(message: &str) -> String {
+    message
+        .lines()
+        .map(str::trim)
+        .filter(|l| {
+            !l.is_empty() && !l.starts_with('|') && !l.contains(" | ") && !l.ends_with(" |")
+        })
+        .collect::<Vec<_>>()
+        .join(": ")
+}
+
 /// The largest task file read (bytes); the shipped ones are a few kB.
 pub const MAX_TASK_BYTES: u64 = 1 << 20;
 
@@ -120,8 +133,8 @@ pub fn check_schema(src: &str, path: &Path) -> Result<(), TaskError> {
         })
         .as_ref()
         .map_err(|e| err("", format!("the schema does not compile: {e}")))?;
-    let value: toml::Value = toml::from_str(src).map_err(|e| err("", e.to_string()))?;
-    let json = serde_json::to_value(&value).map_err(|e| err("", e.to_string()))?;
+    let value: toml::Value = toml::from_str(src).map_err(|e| err("/", one_line(&e.to_string())))?;
+    let json = serde_json::to_value(&value).map_err(|e| err("/", one_line(&e.to_string())))?;
     match validator.iter_errors(&json).next() {
         None => Ok(()),
         Some(e) => Err(err(&e.instance_path.to_string(), e.to_string())),
@@ -510,6 +523,8 @@ pub struct SimOptions {
 
 impl SimOptions {
     pub const DEFAULT_TIMESTEP: f64 = 0.001;
+    /// 10 kHz: a finer step makes a run of seconds take hours.
+    pub const MIN_TIMESTEP: f64 = 0.0001;
     pub const MAX_TIMESTEP: f64 = 0.01;
     pub const DEFAULT_LOG_RATE_HZ: f64 = 100.0;
     pub const MAX_LOG_RATE_HZ: f64 = 1000.0;

@@ -33,6 +33,18 @@ pub(crate) const ROBOT_KEYS: &[&str] = &[
     "upper_controller",
 ];
 pub(crate) const SIM_KEYS: &[&str] = &["timestep", "seed", "log_rate_hz"];
+
+/// Object sizes (m) MuJoCo can simulate with the robot: from a millimetre (far above its
+/// mjMINVAL) to 10 m.
+const MIN_SIZE: f64 = 0.001;
+const MAX_SIZE: f64 = 10.0;
+const SIZE: Check = Check::InRange(MIN_SIZE, MAX_SIZE);
+/// Object masses (kg): from a gram to 100 kg.
+const MASS: Check = Check::InRange(0.001, 100.0);
+const MASS_ALLOWED: &str = "a number in [0.001, 100] (kg)";
+/// Durations and timeouts (s): up to a day, so that sums of them stay finite.
+const SECONDS: Check = Check::PositiveAtMost(86_400.0);
+const SECONDS_ALLOWED: &str = "a number in (0, 86400] (seconds)";
 pub(crate) const OBJECT_KEYS: &[&str] = &[
     "name", "shape", "size", "mass", "friction", "pos", "yaw_deg", "rgba",
 ];
@@ -375,7 +387,12 @@ fn sim(ctx: &Ctx<'_>, field: &str, v: &SValue<'_>) -> R<SimOptions> {
     Ok(SimOptions {
         timestep: t
             .opt("timestep", |f, v| {
-                number(ctx, f, v, Check::PositiveAtMost(SimOptions::MAX_TIMESTEP))
+                number(
+                    ctx,
+                    f,
+                    v,
+                    Check::InRange(SimOptions::MIN_TIMESTEP, SimOptions::MAX_TIMESTEP),
+                )
             })?
             .unwrap_or(d.timestep),
         seed: t.opt("seed", |f, v| uint(ctx, f, v))?.unwrap_or(d.seed),
@@ -457,14 +474,18 @@ fn size_allowed(shape: &str, tag: ShapeTag) -> String {
     match tag {
         ShapeTag::Box => {
             format!(
-                "for shape \"{shape}\": an array of 3 numbers > 0 [hx, hy, hz] (half extents, m)"
+                "for shape \"{shape}\": an array of 3 numbers in [{MIN_SIZE}, {MAX_SIZE}] [hx, hy, hz] (half extents, m)"
             )
         }
         ShapeTag::Cylinder => {
-            format!("for shape \"{shape}\": an array of 2 numbers > 0 [radius, half_height] (m)")
+            format!(
+                "for shape \"{shape}\": an array of 2 numbers in [{MIN_SIZE}, {MAX_SIZE}] [radius, half_height] (m)"
+            )
         }
         ShapeTag::Sphere => {
-            format!("for shape \"{shape}\": an array of 1 number > 0 [radius] (m)")
+            format!(
+                "for shape \"{shape}\": an array of 1 number in [{MIN_SIZE}, {MAX_SIZE}] [radius] (m)"
+            )
         }
     }
 }
@@ -473,17 +494,17 @@ fn shape_size(ctx: &Ctx<'_>, field: &str, v: &SValue<'_>, shape: &str, tag: Shap
     let allowed = size_allowed(shape, tag);
     Ok(match tag {
         ShapeTag::Box => Shape::Box {
-            half_size: numbers::<3>(ctx, field, v, Check::Positive, &allowed)?,
+            half_size: numbers::<3>(ctx, field, v, SIZE, &allowed)?,
         },
         ShapeTag::Cylinder => {
-            let [radius, half_height] = numbers::<2>(ctx, field, v, Check::Positive, &allowed)?;
+            let [radius, half_height] = numbers::<2>(ctx, field, v, SIZE, &allowed)?;
             Shape::Cylinder {
                 radius,
                 half_height,
             }
         }
         ShapeTag::Sphere => {
-            let [radius] = numbers::<1>(ctx, field, v, Check::Positive, &allowed)?;
+            let [radius] = numbers::<1>(ctx, field, v, SIZE, &allowed)?;
             Shape::Sphere { radius }
         }
     })
@@ -525,8 +546,8 @@ fn object(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<(ObjectSpec, Range<usize>)> {
     let shape = t.req(ctx, "size", &size_allowed(&shape_name, tag), |f, v| {
         shape_size(ctx, f, v, &shape_name, tag)
     })?;
-    let mass = t.req(ctx, "mass", "a finite number > 0 (kg)", |f, v| {
-        number(ctx, f, v, Check::Positive)
+    let mass = t.req(ctx, "mass", MASS_ALLOWED, |f, v| {
+        crate::value::number_with(ctx, f, v, MASS, Some(MASS_ALLOWED))
     })?;
     let friction = t
         .opt("friction", |f, v| friction(ctx, f, v))?
@@ -1108,7 +1129,7 @@ fn step_torso(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> 
         yaw: angle("yaw", TORSO_YAW)?,
         roll: angle("roll", TORSO_TILT)?,
         pitch: angle("pitch", TORSO_TILT)?,
-        duration: opt_positive(ctx, t, "duration", "a finite number > 0 (seconds)")?.unwrap_or(1.0),
+        duration: opt_seconds(ctx, t, "duration")?.unwrap_or(1.0),
     })
 }
 
@@ -1145,7 +1166,7 @@ fn step_arm(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
     Ok(Step::Arm {
         arm,
         joints,
-        duration: opt_positive(ctx, t, "duration", "a finite number > 0 (seconds)")?.unwrap_or(1.0),
+        duration: opt_seconds(ctx, t, "duration")?.unwrap_or(1.0),
     })
 }
 
@@ -1174,7 +1195,7 @@ fn step_turn(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
         angle_deg,
         yaw_rate,
         policy: policy(ctx, t)?,
-        timeout: opt_positive(ctx, t, "timeout", "a finite number > 0 (seconds)")?,
+        timeout: opt_seconds(ctx, t, "timeout")?,
     })
 }
 
@@ -1274,8 +1295,14 @@ fn step_stand(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> 
     })
 }
 
-const VEL_ALLOWED: &str = "a finite number (m/s)";
-const YAW_RATE_ALLOWED: &str = "a finite number (rad/s)";
+/// The walking commands a task may give (m/s, m/s, rad/s): what the policies can follow, and
+/// the limits of `wbhold serve`'s teleop.
+const MAX_VX: f64 = 1.5;
+const MAX_VY: f64 = 1.0;
+const MAX_YAW_RATE: f64 = 2.0;
+const VX_ALLOWED: &str = "a number in [-1.5, 1.5] (m/s)";
+const VY_ALLOWED: &str = "a number in [-1, 1] (m/s)";
+const YAW_RATE_ALLOWED: &str = "a number in [-2, 2] (rad/s)";
 
 fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
     if t.get("object").is_some() || t.get("object_at").is_some() || t.get("to").is_some() {
@@ -1289,18 +1316,27 @@ fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
             Some("give object and object_at with it, or remove it".to_owned()),
         ));
     }
-    let vel = |key: &str, allowed: &str| -> R<f64> {
+    // The commands the walking policies can follow (the same limits as `wbhold serve`'s).
+    let vel = |key: &str, max: f64, allowed: &str| -> R<f64> {
         Ok(t.opt(key, |f, v| {
-            crate::value::number_with(ctx, f, v, Check::Finite, Some(allowed))
+            crate::value::number_with(ctx, f, v, Check::InRange(-max, max), Some(allowed))
         })?
         .unwrap_or(0.0))
     };
-    let vx = vel("vx", VEL_ALLOWED)?;
-    let vy = vel("vy", VEL_ALLOWED)?;
-    let yaw_rate = vel("yaw_rate", YAW_RATE_ALLOWED)?;
-    let dist_allowed = "a finite number > 0 (metres)";
-    let dur = opt_positive(ctx, t, "duration", "a finite number > 0 (seconds)")?;
-    let dist = opt_positive(ctx, t, "distance", dist_allowed)?;
+    let vx = vel("vx", MAX_VX, VX_ALLOWED)?;
+    let vy = vel("vy", MAX_VY, VY_ALLOWED)?;
+    let yaw_rate = vel("yaw_rate", MAX_YAW_RATE, YAW_RATE_ALLOWED)?;
+    let dist_allowed = "a number in (0, 10000] (metres)";
+    let dur = opt_seconds(ctx, t, "duration")?;
+    let dist = t.opt("distance", |f, v| {
+        crate::value::number_with(
+            ctx,
+            f,
+            v,
+            Check::PositiveAtMost(10_000.0),
+            Some(dist_allowed),
+        )
+    })?;
     let until = match (dur, dist) {
         (Some(d), None) => WalkUntil::Duration(d),
         (None, Some(d)) => {
@@ -1337,7 +1373,7 @@ fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
     let policy = t
         .opt("policy", |f, v| enum_value(ctx, f, v, &policies))?
         .unwrap_or_default();
-    let timeout = opt_positive(ctx, t, "timeout", "a finite number > 0 (seconds)")?;
+    let timeout = opt_seconds(ctx, t, "timeout")?;
     Ok(Step::Walk(Walk {
         vx,
         vy,
@@ -1375,8 +1411,15 @@ fn step_walk_to(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step>
                 ));
             }
         }
-        let allowed = "an array of 2 numbers [x, y]: the world point the pelvis walks to (m)";
-        let p = numbers::<2>(ctx, &t.child("to"), v, Check::Finite, allowed)?;
+        let allowed = "an array of 2 numbers in [-1000, 1000] [x, y]: the world point the pelvis \
+                       walks to (m)";
+        let p = numbers::<2>(
+            ctx,
+            &t.child("to"),
+            v,
+            Check::InRange(-1000.0, 1000.0),
+            allowed,
+        )?;
         (crate::ReachGoal::Point(p), [0.0; 2])
     } else {
         let object = object_ref(ctx, t, objects)?;
@@ -1389,7 +1432,16 @@ fn step_walk_to(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step>
     };
     let tolerance =
         opt_positive(ctx, t, "tolerance", "a number > 0 (m)")?.unwrap_or(crate::REACH_TOLERANCE);
-    let vx = opt_positive(ctx, t, "vx", "a number > 0 (m/s): the top speed")?
+    let vx = t
+        .opt("vx", |f, v| {
+            crate::value::number_with(
+                ctx,
+                f,
+                v,
+                Check::PositiveAtMost(MAX_VX),
+                Some("a number in (0, 1.5] (m/s): the top speed"),
+            )
+        })?
         .unwrap_or(crate::REACH_SPEED);
     let policies = [("homie", PolicyName::Homie), ("amo", PolicyName::Amo)];
     let policy = t
@@ -1405,7 +1457,7 @@ fn step_walk_to(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step>
             tolerance,
         }),
         policy,
-        timeout: opt_positive(ctx, t, "timeout", "a finite number > 0 (seconds)")?,
+        timeout: opt_seconds(ctx, t, "timeout")?,
     }))
 }
 
@@ -1421,9 +1473,15 @@ fn step_kind_names() -> Vec<&'static str> {
 }
 
 fn duration(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<f64> {
-    let allowed = "a finite number > 0 (seconds)";
-    t.req(ctx, "duration", allowed, |f, v| {
-        crate::value::number_with(ctx, f, v, Check::Positive, Some(allowed))
+    t.req(ctx, "duration", SECONDS_ALLOWED, |f, v| {
+        crate::value::number_with(ctx, f, v, SECONDS, Some(SECONDS_ALLOWED))
+    })
+}
+
+/// An optional time in seconds (a duration, a timeout).
+fn opt_seconds(ctx: &Ctx<'_>, t: &Table<'_, '_>, key: &str) -> R<Option<f64>> {
+    t.opt(key, |f, v| {
+        crate::value::number_with(ctx, f, v, SECONDS, Some(SECONDS_ALLOWED))
     })
 }
 

@@ -149,7 +149,13 @@ pub(crate) fn number_with(
         Ok(x)
     } else {
         let what = if x.is_finite() {
-            format!("value {x} is out of range")
+            // 1e308 as 1e308, not as 309 digits.
+            let shown = if x != 0.0 && !(1e-4..1e6).contains(&x.abs()) {
+                format!("{x:e}")
+            } else {
+                x.to_string()
+            };
+            format!("value {shown} is out of range")
         } else {
             format!("value {x} is not a finite number")
         };
@@ -163,16 +169,20 @@ pub(crate) fn number(ctx: &Ctx<'_>, field: &str, v: &SValue<'_>, check: Check) -
 
 /// A non-negative integer.
 pub(crate) fn uint(ctx: &Ctx<'_>, field: &str, v: &SValue<'_>) -> R<u64> {
-    let allowed = "an integer in [0, 18446744073709551615]";
+    // TOML's integers are 64-bit signed: a larger one is not a TOML integer.
+    let allowed = "an integer in [0, 9223372036854775807]";
     match v.get_ref() {
-        DeValue::Integer(i) => u64::from_str_radix(i.as_str(), i.radix()).map_err(|_| {
-            ctx.diag(
-                v.span(),
-                field,
-                format!("integer {i} is out of range"),
-                Some(allowed.to_owned()),
-            )
-        }),
+        DeValue::Integer(i) => i64::from_str_radix(i.as_str(), i.radix())
+            .ok()
+            .and_then(|x| u64::try_from(x).ok())
+            .ok_or_else(|| {
+                ctx.diag(
+                    v.span(),
+                    field,
+                    format!("integer {i} is out of range"),
+                    Some(allowed.to_owned()),
+                )
+            }),
         _ => Err(wrong_type(ctx, field, v, allowed.to_owned())),
     }
 }

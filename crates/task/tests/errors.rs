@@ -405,7 +405,7 @@ fn steps_a_variant_cannot_run() {
 fn object_without_mass_points_at_header() {
     let src = format!("{HEAD}{}", object("a", "").replace("mass = 0.5\n", ""));
     let d = err(&src);
-    check(&d, "objects[0].mass", 7, 1, &["number > 0"]);
+    check(&d, "objects[0].mass", 7, 1, &["[0.001, 100]"]);
     assert!(d.message.contains("missing"), "{d}");
 }
 
@@ -450,13 +450,13 @@ fn step_without_kind_or_duration() {
     let d = err("[task]\nname = \"t\"\n[[steps]]\nduration = 1\n");
     check(&d, "steps[0].kind", 3, 1, &["\"hold\""]);
     let d = err("[task]\nname = \"t\"\n[[steps]]\nkind = \"hold\"\n");
-    check(&d, "steps[0].duration", 3, 1, &["> 0"]);
+    check(&d, "steps[0].duration", 3, 1, &["(0, 86400]"]);
 }
 
 #[test]
 fn missing_key_in_inline_table_points_at_it() {
     let d = err("steps = [ { kind = \"hold\" } ]\n[task]\nname = \"t\"\n");
-    check(&d, "steps[0].duration", 1, 11, &["> 0"]);
+    check(&d, "steps[0].duration", 1, 11, &["(0, 86400]"]);
 }
 
 // --------------------------------------------------------- 6. out of range
@@ -469,7 +469,7 @@ fn mass_zero_and_negative() {
             object("a", "").replace("mass = 0.5", &format!("mass = {val}"))
         );
         let d = err(&src);
-        check(&d, "objects[0].mass", 11, col, &["> 0"]);
+        check(&d, "objects[0].mass", 11, col, &["[0.001, 100]"]);
         assert!(d.message.contains("out of range"), "{d}");
     }
 }
@@ -481,15 +481,15 @@ fn negative_size_component() {
         object("a", "").replace("[0.1, 0.1, 0.1]", "[0.1, -0.1, 0.1]")
     );
     let d = err(&src);
-    check(&d, "objects[0].size[1]", 10, 14, &["> 0"]);
+    check(&d, "objects[0].size[1]", 10, 14, &["[0.001, 10]"]);
 }
 
 #[test]
 fn timestep_too_large_and_zero() {
     let d = err(&format!("{HEAD}[sim]\ntimestep = 0.02\n"));
-    check(&d, "sim.timestep", 8, 12, &["(0, 0.01]"]);
+    check(&d, "sim.timestep", 8, 12, &["[0.0001, 0.01]"]);
     let d = err(&format!("{HEAD}[sim]\ntimestep = 0\n"));
-    check(&d, "sim.timestep", 8, 12, &["(0, 0.01]"]);
+    check(&d, "sim.timestep", 8, 12, &["[0.0001, 0.01]"]);
 }
 
 #[test]
@@ -503,7 +503,7 @@ fn duration_zero_negative_nan_inf() {
     for val in ["0", "-1", "nan", "inf", "-inf", "+nan"] {
         let src = format!("[task]\nname = \"t\"\n[[steps]]\nkind = \"hold\"\nduration = {val}\n");
         let d = err(&src);
-        check(&d, "steps[0].duration", 5, 12, &["> 0"]);
+        check(&d, "steps[0].duration", 5, 12, &["(0, 86400]"]);
     }
     let d = err("[task]\nname = \"t\"\n[[steps]]\nkind = \"hold\"\nduration = nan\n");
     assert!(d.message.contains("not a finite number"), "{d}");
@@ -990,4 +990,67 @@ fn gripper_place_level_is_a_boolean_off_by_default() {
 #[test]
 fn gripper_place_home_is_a_boolean_on_by_default() {
     gripper_place_flag("home", "1", true, |p| p.home);
+}
+
+#[test]
+fn values_a_run_cannot_honour_are_refused_by_the_parser() {
+    let walk = |kv: &str| format!("{HEAD}[[steps]]\nkind = \"walk\"\n{kv}\n");
+    // HEAD 6 lines, the step from line 7: the key on line 9.
+    for (kv, field, needle) in [
+        (
+            "vx = 1e308\nduration = 1.0",
+            "steps[1].vx",
+            "value 1e308 is out of range",
+        ),
+        ("vx = -2.0\nduration = 1.0", "steps[1].vx", "[-1.5, 1.5]"),
+        ("vy = 1.5\nduration = 1.0", "steps[1].vy", "[-1, 1]"),
+        (
+            "yaw_rate = 1e308\nduration = 1.0",
+            "steps[1].yaw_rate",
+            "[-2, 2]",
+        ),
+        (
+            "vx = 0.5\nduration = 1e308",
+            "steps[1].duration",
+            "(0, 86400]",
+        ),
+        (
+            "vx = 0.5\ndistance = 1e308",
+            "steps[1].distance",
+            "(0, 10000]",
+        ),
+        ("to = [1e308, 0.0]", "steps[1].to[0]", "[-1000, 1000]"),
+    ] {
+        let d = err(&walk(kv));
+        assert_eq!(d.field, field, "{kv}: {d}");
+        assert!(d.to_string().contains(needle), "{kv}: {d}");
+        assert!(!d.to_string().contains('\n'), "one line: {d}");
+    }
+    let d = err(&format!("{HEAD}[sim]\ntimestep = 1e-9\n"));
+    check(&d, "sim.timestep", 8, 12, &["[0.0001, 0.01]"]);
+    for (from, to, field) in [
+        ("mass = 0.5", "mass = 1e-320", "objects[0].mass"),
+        ("mass = 0.5", "mass = 1e308", "objects[0].mass"),
+        ("[0.1, 0.1, 0.1]", "[0.1, 1e-9, 0.1]", "objects[0].size[1]"),
+    ] {
+        let d = err(&format!("{HEAD}{}", object("a", "").replace(from, to)));
+        assert_eq!(d.field, field, "{to}: {d}");
+    }
+}
+
+#[test]
+fn a_seed_beyond_tomls_integers_is_one_line_naming_the_field() {
+    let d = err(&format!("{HEAD}[sim]\nseed = 9223372036854775808\n"));
+    check(&d, "sim.seed", 8, 8, &["9223372036854775807"]);
+    let d = err(&format!("{HEAD}[sim]\nseed = -1\n"));
+    check(&d, "sim.seed", 8, 8, &["[0, 9223372036854775807]"]);
+    let t = wbhold_task::parse_task_str(
+        &format!("{HEAD}[sim]\nseed = 9223372036854775807\n"),
+        Path::new("tasks/ok.toml"),
+    )
+    .expect("the largest TOML integer is a seed");
+    assert_eq!(t.sim.seed, i64::MAX as u64);
+    // And the schema check of such a file is one line too.
+    let src = format!("{HEAD}[sim]\nseed = 9223372036854775807\n");
+    wbhold_task::check_schema(&src, Path::new("tasks/ok.toml")).expect("validates");
 }
