@@ -551,13 +551,18 @@ fn check_mcap(path: &std::path::Path) -> HashMap<String, usize> {
     counts
 }
 
-#[test]
-fn sigterm_stops_the_daemon_with_a_valid_mcap() {
-    let dir = common::scratch("serve_sigterm");
-    let mcap = dir.join("daemon.mcap");
+/// `wbhold serve --port 0 --rate RATE --out MCAP`, with its stdout and the first line read.
+fn spawn_daemon(
+    rate: &str,
+    mcap: &std::path::Path,
+) -> (
+    std::process::Child,
+    BufReader<std::process::ChildStdout>,
+    String,
+) {
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_wbhold"))
-        .args(["serve", "--port", "0", "--rate", "2", "--out"])
-        .arg(&mcap)
+        .args(["serve", "--port", "0", "--rate", rate, "--out"])
+        .arg(mcap)
         .current_dir(common::repo())
         .stdout(std::process::Stdio::piped())
         .spawn()
@@ -565,6 +570,34 @@ fn sigterm_stops_the_daemon_with_a_valid_mcap() {
     let mut out = BufReader::new(child.stdout.take().expect("stdout"));
     let mut line = String::new();
     out.read_line(&mut line).expect("first line");
+    (child, out, line)
+}
+
+/// Sends SIGTERM and waits for the exit, failing if it takes longer than `within`.
+fn terminate(child: &mut std::process::Child, within: Duration) -> std::process::ExitStatus {
+    let status = std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
+    let t0 = Instant::now();
+    loop {
+        if let Some(code) = child.try_wait().expect("wait") {
+            return code;
+        }
+        assert!(
+            t0.elapsed() < within,
+            "the daemon did not stop within {within:?} of SIGTERM"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn sigterm_stops_the_daemon_with_a_valid_mcap() {
+    let dir = common::scratch("serve_sigterm");
+    let mcap = dir.join("daemon.mcap");
+    let (mut child, mut out, line) = spawn_daemon("2", &mcap);
     let port: u16 = line
         .trim()
         .rsplit_once(':')
@@ -577,22 +610,7 @@ fn sigterm_stops_the_daemon_with_a_valid_mcap() {
     collect(&mut c, |m| m.len() >= 100);
     drop(c);
 
-    let status = std::process::Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .expect("kill");
-    assert!(status.success());
-    let t0 = Instant::now();
-    let code = loop {
-        if let Some(code) = child.try_wait().expect("wait") {
-            break code;
-        }
-        assert!(
-            t0.elapsed() < PATIENCE,
-            "the daemon did not stop after SIGTERM"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let code = terminate(&mut child, PATIENCE);
     let mut rest = String::new();
     std::io::Read::read_to_string(&mut out, &mut rest).expect("stdout");
     eprintln!("{line}{rest}");
@@ -727,34 +745,10 @@ fn the_slowest_rate_still_stops_on_sigterm_and_an_absurd_one_is_refused() {
     // through the signal.
     let dir = common::scratch("serve_slow");
     let mcap = dir.join("slow.mcap");
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_wbhold"))
-        .args(["serve", "--port", "0", "--rate", "0.001", "--out"])
-        .arg(&mcap)
-        .current_dir(common::repo())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .expect("spawn wbhold serve");
-    let mut out = BufReader::new(child.stdout.take().expect("stdout"));
-    let mut line = String::new();
-    out.read_line(&mut line).expect("first line");
+    let (mut child, _out, line) = spawn_daemon("0.001", &mcap);
     assert!(line.contains("listening"), "{line}");
     std::thread::sleep(Duration::from_millis(1500));
-    let status = std::process::Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .expect("kill");
-    assert!(status.success());
-    let t0 = Instant::now();
-    let code = loop {
-        if let Some(code) = child.try_wait().expect("wait") {
-            break code;
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(10),
-            "the daemon at --rate 0.001 did not stop within 10 s of SIGTERM"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let code = terminate(&mut child, Duration::from_secs(10));
     assert!(code.success(), "exit status {code}");
     // A second and a half is 1.5 ms of simulation: before the first 10 ms snapshot, so the
     // finalised log holds the scene and the events.
