@@ -66,7 +66,7 @@ fn wrong_type_and_range_are_reported() {
     );
     let err = check("range", &GOOD.replace("mass = 0.3", "mass = -1.0"));
     assert!(
-        err.contains("objects[0].mass") && err.contains("> 0"),
+        err.contains("objects[0].mass") && err.contains("[0.001, 100]"),
         "{err}"
     );
 }
