@@ -462,10 +462,7 @@ fn real_main() -> Result<bool> {
             // Runnable only with the policies' weights: load each as a run would.
             let policies = parsed.policies();
             for &name in &policies {
-                let manifest = match name {
-                    wbhold_task::PolicyName::Homie => wbhold_policy::Manifest::homie(),
-                    wbhold_task::PolicyName::Amo => wbhold_policy::Manifest::amo(),
-                }?;
+                let manifest = wbhold_robot::shipped_manifest(name)?;
                 wbhold_policy::OnnxPolicy::load(&manifest, &wbhold_policy::PolicyDir::locate())
                     .with_context(|| {
                         format!(

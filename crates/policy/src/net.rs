@@ -1,6 +1,6 @@
 //! Finding, checking and running the ONNX networks (tract-onnx).
 use crate::error::{PolicyError, WeightsFile};
-use crate::manifest::Manifest;
+use crate::manifest::{AlternativeFile, Manifest};
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use tract_onnx::prelude::*;
@@ -62,19 +62,19 @@ pub(crate) fn read_weights(
     file: &Path,
     sha256: Option<&str>,
     upstream: &str,
-    alternatives: &[(&Path, &str)],
+    alternatives: &[AlternativeFile],
 ) -> Result<(PathBuf, Vec<u8>), PolicyError> {
     let primary = dir.resolve(file);
     let (path, sha256, field) = if primary.is_file() {
         (primary, sha256, section.to_string())
-    } else if let Some((i, (alt, sha))) = alternatives
+    } else if let Some((i, alt)) = alternatives
         .iter()
         .enumerate()
-        .find(|(_, (alt, _))| dir.resolve(alt).is_file())
+        .find(|(_, alt)| dir.resolve(&alt.file).is_file())
     {
         (
-            dir.resolve(alt),
-            Some(*sha),
+            dir.resolve(&alt.file),
+            Some(alt.sha256.as_str()),
             format!("{section}.alternatives[{i}]"),
         )
     } else {

@@ -323,11 +323,7 @@ impl OnnxPolicy {
             &m.network.file,
             m.network.sha256.as_deref(),
             &m.network.upstream,
-            &m.network
-                .alternatives
-                .iter()
-                .map(|a| (a.file.as_path(), a.sha256.as_str()))
-                .collect::<Vec<_>>(),
+            &m.network.alternatives,
         )?;
         let shapes: Vec<(&str, usize)> = input_names
             .iter()

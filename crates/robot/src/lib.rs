@@ -30,7 +30,7 @@ pub use error::RobotError;
 pub use frame::{ArmFrame, SensorSum};
 pub use helper::Helper;
 pub use index::{ModelIndex, Object, Zone};
-pub use locomotion::Locomotion;
+pub use locomotion::{Locomotion, shipped_manifest};
 pub use reference::{ArmReference, Circle, Line, Path};
 pub use robot::{FALL_HEIGHT, FALL_TILT_DEG, Robot};
 pub use waist::{WAIST_JOINTS, WaistDriver};

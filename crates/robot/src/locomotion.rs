@@ -1,9 +1,19 @@
 //! Who moves the legs: the standing controller, or a learned walking policy with its velocity
 //! and base-height command. Policies are loaded on first use, each once per robot.
 use crate::RobotError;
-use wbhold_policy::{Manifest, OnnxPolicy, Policy, PolicyDir, PolicyError, PolicyLegs};
+use wbhold_policy::{
+    Manifest, ManifestError, OnnxPolicy, Policy, PolicyDir, PolicyError, PolicyLegs,
+};
 use wbhold_sim::Sim;
 use wbhold_task::PolicyName;
+
+/// The manifest wbhold ships for `policy` (`policies/<name>.toml`).
+pub fn shipped_manifest(policy: PolicyName) -> Result<Manifest, ManifestError> {
+    match policy {
+        PolicyName::Homie => Manifest::homie(),
+        PolicyName::Amo => Manifest::amo(),
+    }
+}
 
 /// The walking policies and the command they follow.
 #[derive(Default)]
@@ -51,11 +61,7 @@ impl Locomotion {
         if let Some(i) = self.policies.iter().position(|(n, _)| *n == name) {
             return Ok(&mut self.policies[i].1);
         }
-        let manifest = match name {
-            PolicyName::Homie => Manifest::homie(),
-            PolicyName::Amo => Manifest::amo(),
-        }
-        .map_err(PolicyError::from)?;
+        let manifest = shipped_manifest(name).map_err(PolicyError::from)?;
         let policy = OnnxPolicy::load(&manifest, &PolicyDir::locate())?;
         let legs = PolicyLegs::new(sim, policy)?;
         self.policies.push((name, legs));
