@@ -28,8 +28,11 @@
 //! `epoch_ns + round(sim_time * 1e9)`, clamped so that it never decreases per stream.
 //! An MCAP metadata record named `"wbhold"` holds `task` plus [`LogSetup::metadata`].
 
+mod recover;
 mod scene;
 mod writer;
+
+pub use recover::{Recovered, recover};
 
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{self, Receiver, SyncSender, TrySendError};
@@ -43,6 +46,9 @@ pub const MAX_CONTACTS: usize = 64;
 
 /// Capacity of the bounded channel between the simulation thread and the writer thread.
 const CHANNEL_CAPACITY: usize = 64;
+/// Uncompressed bytes of messages per MCAP chunk: a log cut short (SIGKILL, a full disk)
+/// loses at most the chunk being filled, and [`recover`] keeps everything before it.
+pub const CHUNK_SIZE: u64 = 1024 * 1024;
 /// Snapshot buffers allocated up front: more than can be in flight at once (queue plus the
 /// one the writer holds), so `snapshot_buffer` never has to allocate when the caller only
 /// logs buffers it got from it.
@@ -233,6 +239,12 @@ pub enum LogError {
     },
     #[error("MCAP error on {}: {source}", path.display())]
     Mcap {
+        path: PathBuf,
+        #[source]
+        source: mcap::McapError,
+    },
+    #[error("{} is not an MCAP file: {source}", path.display())]
+    NotMcap {
         path: PathBuf,
         #[source]
         source: mcap::McapError,

@@ -225,6 +225,7 @@ impl WriterState {
             // The writer thread is already off the simulation thread; on small machines
             // extra zstd workers would only compete with the simulation.
             .compression_threads(0)
+            .chunk_size(Some(crate::CHUNK_SIZE))
             .library(format!(
                 "wbhold-log/{} {}",
                 env!("CARGO_PKG_VERSION"),
@@ -663,8 +664,12 @@ impl WriterState {
                 path: self.path.clone(),
                 source: e.into_error(),
             })?;
-        file.sync_all().map_err(io_err(&self.path))?;
-        let bytes = file.metadata().map_err(io_err(&self.path))?.len();
+        let meta = file.metadata().map_err(io_err(&self.path))?;
+        // A device or pipe (`--out /dev/null`) has nothing to sync (and refuses to).
+        if meta.is_file() {
+            file.sync_all().map_err(io_err(&self.path))?;
+        }
+        let bytes = meta.len();
         Ok(LogStats {
             path: self.path,
             messages,
