@@ -60,6 +60,20 @@ pub(crate) const END_EFFECTORS: &[(&str, EndEffector)] = &[
 ];
 
 const NAME_ALLOWED: &str = "a non-empty string of letters, digits, '_' and '-'";
+const SCENE_NAME_ALLOWED: &str = "a non-empty string of letters, digits, '_' and '-', \
+     not world, floor, pelvis, waist_*, left_*, right_* or *_link (the scene's and the robot's)";
+/// Names of the scene's own parts (MuJoCo's world body, the floor) and of the robot's bodies
+/// in every variant: pelvis, waist_*, left_* / right_* (limbs, grippers, hands), *_link.
+const RESERVED_NAMES: [&str; 3] = ["world", "floor", "pelvis"];
+const RESERVED_PREFIXES: [&str; 3] = ["waist_", "left_", "right_"];
+const RESERVED_SUFFIX: &str = "_link";
+
+/// Whether `name` is one the scene or the robot uses (see [`RESERVED_NAMES`]).
+fn is_reserved_name(name: &str) -> bool {
+    RESERVED_NAMES.contains(&name)
+        || RESERVED_PREFIXES.iter().any(|p| name.starts_with(p))
+        || name.ends_with(RESERVED_SUFFIX)
+}
 const POS_ALLOWED: &str = "an array of 3 finite numbers [x, y, z] (m)";
 const RGBA_ALLOWED: &str = "an array of 4 numbers in [0, 1] [r, g, b, a]";
 const FRICTION_ALLOWED: &str =
@@ -434,6 +448,23 @@ fn name(ctx: &Ctx<'_>, field: &str, v: &SValue<'_>) -> R<(String, Range<usize>)>
     Ok((s.to_owned(), v.span()))
 }
 
+/// An object or prop name: a [`name`] that is not [reserved](is_reserved_name).
+fn scene_name(ctx: &Ctx<'_>, field: &str, v: &SValue<'_>) -> R<(String, Range<usize>)> {
+    let (s, span) = name(ctx, field, v)?;
+    if is_reserved_name(&s) {
+        return Err(ctx.diag(
+            span,
+            field,
+            format!(
+                "name {} is reserved: the scene or the robot has a part named so",
+                quote(&s)
+            ),
+            Some(SCENE_NAME_ALLOWED.to_owned()),
+        ));
+    }
+    Ok((s, span))
+}
+
 fn yaw(ctx: &Ctx<'_>, t: &Table<'_, '_>, key: &str) -> R<f64> {
     Ok(t.opt(key, |f, v| {
         crate::value::number_with(ctx, f, v, Check::Finite, Some(DEG_ALLOWED))
@@ -536,7 +567,7 @@ fn friction(ctx: &Ctx<'_>, field: &str, v: &SValue<'_>) -> R<[f64; 3]> {
 
 fn object(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<(ObjectSpec, Range<usize>)> {
     t.deny_unknown(ctx, OBJECT_KEYS, None)?;
-    let (name, name_span) = t.req(ctx, "name", NAME_ALLOWED, |f, v| name(ctx, f, v))?;
+    let (name, name_span) = t.req(ctx, "name", SCENE_NAME_ALLOWED, |f, v| scene_name(ctx, f, v))?;
     let shape_names: Vec<&str> = SHAPES.iter().map(|(n, _)| *n).collect();
     let (shape_name, tag) = t.req(ctx, "shape", &one_of(&shape_names), |f, v| {
         let tag = enum_value(ctx, f, v, SHAPES)?;
@@ -662,7 +693,7 @@ fn prop(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<(PropSpec, Range<usize>)> {
         }
     }
     t.deny_unknown(ctx, &all_keys, None)?;
-    let (name, name_span) = t.req(ctx, "name", NAME_ALLOWED, |f, v| name(ctx, f, v))?;
+    let (name, name_span) = t.req(ctx, "name", SCENE_NAME_ALLOWED, |f, v| scene_name(ctx, f, v))?;
     let kinds: Vec<(&str, &PropKindDef)> = PROP_KINDS.iter().map(|d| (d.name, d)).collect();
     let kind_names: Vec<&str> = kinds.iter().map(|(n, _)| *n).collect();
     let def = t.req(ctx, "kind", &one_of(&kind_names), |f, v| {

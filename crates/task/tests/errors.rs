@@ -652,6 +652,31 @@ fn empty_and_invalid_names() {
     check(&d, "task.name", 2, 8, &["letters"]);
 }
 
+#[test]
+fn names_of_the_scene_and_the_robot_are_reserved() {
+    // Objects: each of these is a body, site or geom of the world, the floor or the robot.
+    for name in ["world", "floor", "pelvis", "torso_link", "left_gripper_base", "right_hand_palm", "waist_roll"] {
+        let d = err(&format!("{HEAD}{}", object(name, "")));
+        check(&d, "objects[0].name", 8, 8, &["not world, floor, pelvis", "*_link"]);
+        assert!(d.message.contains("is reserved"), "{d}");
+        assert!(d.message.contains(&format!("\"{name}\"")), "{d}");
+    }
+    // Props too (a criterion's `inside` or a wait's `with` names them).
+    for name in ["world", "pelvis", "floor"] {
+        let d = err(&format!(
+            "{HEAD}[[props]]\nname = \"{name}\"\nkind = \"block\"\nsize = [0.1, 0.1, 0.1]\npos = [1, 0, 0.1]\n"
+        ));
+        check(&d, "props[0].name", 8, 8, &["not world"]);
+    }
+    // Names that only resemble them are fine, and the task's own name is not restricted.
+    for name in ["worlds", "floor_box", "bottle_l", "linkage", "leftover"] {
+        parse_task_str(&format!("{HEAD}{}", object(name, "")), Path::new("t.toml"))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+    parse_task_str("[task]\nname = \"pelvis\"\n[[steps]]\nkind = \"hold\"\nduration = 1\n", Path::new("t.toml"))
+        .expect("a task may be called pelvis");
+}
+
 // ----------------------------------------------------------------- misc
 
 #[test]
