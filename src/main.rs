@@ -98,6 +98,11 @@ enum Command {
         #[command(subcommand)]
         which: ReportCmd,
     },
+    /// Work on MCAP logs.
+    Log {
+        #[command(subcommand)]
+        which: LogCmd,
+    },
     /// Write the composed scene of a task as MJCF, loadable by MuJoCo's viewer and bindings.
     Scene {
         /// Task file whose scene is composed.
@@ -151,6 +156,18 @@ enum ReportCmd {
         /// Output folder of the merged results.
         #[arg(long)]
         out: PathBuf,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+enum LogCmd {
+    /// Rewrite a log cut short (SIGKILL, power loss, a full disk) as a complete MCAP file,
+    /// keeping every record up to the last complete chunk (at most 1 MiB of messages is lost).
+    Recover {
+        /// The damaged log.
+        input: PathBuf,
+        /// The file to write (replaced if it exists; not the input).
+        output: PathBuf,
     },
 }
 
@@ -341,6 +358,28 @@ fn one_line(e: &anyhow::Error) -> String {
     line
 }
 
+/// Writes `text` to `path` through a temporary file beside it, so that a failed write (a full
+/// disk) leaves no partial file: the old one, if any, stays.
+fn write_replacing(path: &std::path::Path, text: &str) -> Result<()> {
+    if path.metadata().is_ok_and(|m| !m.is_file()) {
+        // A device or pipe (`--summary /dev/stdout`): written in place.
+        return std::fs::write(path, text).with_context(|| format!("writing {}", path.display()));
+    }
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".partial");
+    let tmp = PathBuf::from(tmp);
+    let written = std::fs::File::create(&tmp).and_then(|mut f| {
+        use std::io::Write as _;
+        f.write_all(text.as_bytes())?;
+        f.sync_all()
+    });
+    let result = written.and_then(|()| std::fs::rename(&tmp, path));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.with_context(|| format!("writing {}", path.display()))
+}
+
 fn real_main() -> Result<bool> {
     let cli = Cli::parse();
     match cli.command {
@@ -383,9 +422,7 @@ fn real_main() -> Result<bool> {
                 print!("{}", report.render());
                 println!("logs in {}", dir.display());
                 if let Some(path) = summary {
-                    let json = serde_json::to_string_pretty(&report)?;
-                    std::fs::write(&path, json + "\n")
-                        .with_context(|| format!("writing {}", path.display()))?;
+                    write_replacing(&path, &(serde_json::to_string_pretty(&report)? + "\n"))?;
                 }
                 return Ok(report.successes == report.runs.len());
             }
@@ -400,12 +437,44 @@ fn real_main() -> Result<bool> {
             let result =
                 run_task(&parsed, &opts).with_context(|| format!("running {}", task.display()))?;
             print!("{}", result.render());
-            if let Some(path) = summary {
-                let json = serde_json::to_string_pretty(&result)?;
-                std::fs::write(&path, json + "\n")
-                    .with_context(|| format!("writing {}", path.display()))?;
+            let written = match &summary {
+                Some(path) => {
+                    write_replacing(path, &(serde_json::to_string_pretty(&result)? + "\n"))
+                }
+                None => Ok(()),
+            };
+            if let Some(why) = &result.log_error {
+                let also = match &written {
+                    Ok(()) => String::new(),
+                    Err(e) => format!("; {}", one_line(e)),
+                };
+                bail!(
+                    "the run stopped at {:.2} s because its log could not be written: {why} \
+                     (`wbhold log recover {} OUT.mcap` keeps what was written){also}",
+                    result.sim_time_s,
+                    result.mcap
+                );
             }
+            written?;
             Ok(result.success)
+        }
+        Command::Log {
+            which: LogCmd::Recover { input, output },
+        } => {
+            let r = wbhold_log::recover(&input, &output)?;
+            let how = match (&r.stopped, r.complete) {
+                (_, true) => "the log was complete".to_string(),
+                (Some(why), false) => format!("reading stopped at: {why}"),
+                (None, false) => "the log ends without its data-end record".to_string(),
+            };
+            println!(
+                "recovered {} messages on {} channels spanning {:.2} s ({how}); wrote {}",
+                r.messages,
+                r.channels,
+                r.span_s(),
+                r.path.display()
+            );
+            Ok(true)
         }
         Command::Schema { out } => {
             let text = wbhold_task::schema::json_schema_text();

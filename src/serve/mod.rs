@@ -417,6 +417,11 @@ impl Serve {
                 }
 
                 if let Some(reason) = self.runner.step(true, false)? {
+                    // The log cannot be written (a full disk): serving without it would lose
+                    // what the user asked to keep.
+                    if let StopReason::LogFailed(why) = reason {
+                        return Err(RunError::LogFailed(why));
+                    }
                     // The task's steps are over (they failed, or the robot fell).
                     *self.runner.driver_mut() = Sequencer::new(&[]);
                     let stuck = matches!(reason, StopReason::Fell | StopReason::Unstable(_));

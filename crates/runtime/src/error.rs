@@ -15,6 +15,10 @@ pub enum RunError {
     Robot(#[from] RobotError),
     #[error("MCAP log: {0}")]
     Log(#[from] LogError),
+    /// The log failed earlier in the run ([`StopReason::LogFailed`]), for loops that cannot
+    /// go on without it.
+    #[error("the MCAP log stopped: {0}")]
+    LogFailed(String),
     #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,
@@ -41,6 +45,8 @@ pub enum StopReason {
     Fell,
     Interrupted,
     Unstable(String),
+    /// The MCAP log could not be written (e.g. the disk is full): the run stops at once.
+    LogFailed(String),
 }
 
 impl StopReason {
@@ -51,6 +57,7 @@ impl StopReason {
             StopReason::Fell => "fell".into(),
             StopReason::Interrupted => "interrupted".into(),
             StopReason::Unstable(why) => format!("unstable: {why}"),
+            StopReason::LogFailed(_) => "log failed".into(),
         }
     }
 }

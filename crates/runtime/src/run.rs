@@ -170,6 +170,10 @@ pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError>
         max_pelvis_drift_m: end.drift.max_drift,
         mcap,
         mcap_messages,
+        log_error: match &reason {
+            StopReason::LogFailed(why) => Some(why.clone()),
+            _ => None,
+        },
     })
 }
 

@@ -9,6 +9,22 @@ use wbhold_log::{Event, EventSink, Level, LogError, LogStats};
 use wbhold_robot::{Robot, RobotError};
 use wbhold_sim::SimError;
 
+/// `e` and its sources, `a: b: c`, leaving out a source whose text is already there (the
+/// OS error under an MCAP write error says which: full disk, file too large, …).
+fn with_causes(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        let more = s.to_string();
+        if !text.contains(&more) {
+            text.push_str(": ");
+            text.push_str(&more);
+        }
+        source = s.source();
+    }
+    text
+}
+
 /// What a driver says after its update.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Flow {
@@ -194,7 +210,27 @@ impl<D: Driver> Runner<D> {
     /// One pass of the loop: the driver's update, the stop request, one tick, the observers,
     /// the fall check. `Some(reason)` ends the loop (the driver has been aborted for it).
     /// `keep_going`: once the driver is done, keep ticking instead of completing.
+    ///
+    /// A log that can no longer be written (a full disk) ends the loop with
+    /// [`StopReason::LogFailed`]: the log is dropped (what it wrote stays recoverable up to
+    /// its last complete chunk) and the run ends without it.
     pub fn step(&mut self, keep_going: bool, stop: bool) -> Result<Option<StopReason>, RunError> {
+        match self.step_logged(keep_going, stop) {
+            Err(RunError::Log(e)) if self.log.is_some() => {
+                self.log = None;
+                let reason = StopReason::LogFailed(with_causes(&e));
+                self.abort(&reason)?;
+                Ok(Some(reason))
+            }
+            other => other,
+        }
+    }
+
+    fn step_logged(
+        &mut self,
+        keep_going: bool,
+        stop: bool,
+    ) -> Result<Option<StopReason>, RunError> {
         let flow = self.driver.update(&mut self.robot, &mut self.events)?;
         self.flush_events()?;
         match flow {

@@ -22,7 +22,7 @@ pub struct Summary {
     /// Pelvis below 0.5 m or tilted over 45°.
     pub fell: bool,
     pub success: bool,
-    /// `completed`, `fell`, `interrupted` or `unstable: <why>`.
+    /// `completed`, `step failed`, `fell`, `interrupted`, `unstable: <why>` or `log failed`.
     pub stop_reason: String,
     pub steps: Vec<StepResult>,
     /// The task's `[[success]]` criteria on the final state (all must hold for `success`).
@@ -36,6 +36,9 @@ pub struct Summary {
     pub max_pelvis_drift_m: f64,
     pub mcap: String,
     pub mcap_messages: u64,
+    /// Why the log could not be written, when it could not (the run stopped there).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub log_error: Option<String>,
 }
 
 impl Summary {
@@ -93,7 +96,16 @@ impl Summary {
                 o.name, o.pos[0], o.pos[1], o.pos[2]
             );
         }
-        s += &format!("  log: {} ({} messages)\n", self.mcap, self.mcap_messages);
+        match &self.log_error {
+            None => s += &format!("  log: {} ({} messages)\n", self.mcap, self.mcap_messages),
+            Some(why) => {
+                s += &format!(
+                    "  log: {} stopped: {why}\n  log: `wbhold log recover {} OUT.mcap` keeps \
+                     what was written before the failure\n",
+                    self.mcap, self.mcap
+                )
+            }
+        }
         s
     }
 }
