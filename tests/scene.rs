@@ -167,6 +167,63 @@ fn torso_touch_sensor_reads_a_pressed_box() {
     assert!(l0 < 1e-6 && r0 < 1e-6, "no box: {l0} / {r0} N");
 }
 
+/// The model quantities the export must carry over, as MuJoCo's Python bindings read them
+/// from the exported file (one JSON object).
+const MODEL_SCRIPT: &str = r#"
+import json, sys, mujoco
+m = mujoco.MjModel.from_xml_path(sys.argv[1])
+names = lambda kind, n: [mujoco.mj_id2name(m, kind, i) or "" for i in range(n)]
+flat = lambda a: [float(x) for x in a.flatten()]
+print(json.dumps({
+    "version": mujoco.mj_versionString(),
+    "counts": [m.nq, m.nv, m.nu, m.nbody, m.njnt, m.ngeom, m.nsensor, m.nsite],
+    "timestep": m.opt.timestep,
+    "body_names": names(mujoco.mjtObj.mjOBJ_BODY, m.nbody),
+    "body_mass": flat(m.body_mass),
+    "body_inertia": flat(m.body_inertia),
+    "jnt_limited": [bool(x) for x in m.jnt_limited],
+    "jnt_range": flat(m.jnt_range),
+    "jnt_actfrcrange": flat(m.jnt_actfrcrange),
+    "dof_damping": flat(m.dof_damping),
+    "dof_armature": flat(m.dof_armature),
+    "geom_friction": flat(m.geom_friction),
+    "actuator_names": names(mujoco.mjtObj.mjOBJ_ACTUATOR, m.nu),
+    "actuator_gainprm": flat(m.actuator_gainprm),
+    "actuator_biasprm": flat(m.actuator_biasprm),
+    "actuator_ctrllimited": [bool(x) for x in m.actuator_ctrllimited],
+    "actuator_ctrlrange": flat(m.actuator_ctrlrange),
+    "actuator_forcerange": flat(m.actuator_forcerange),
+}))
+"#;
+
+/// `got` equals `want` element by element, to the export's precision: MuJoCo's XML writer
+/// prints 6 significant digits (a joint limit of -0.29670597283 rad is written -0.296706), so
+/// a value may move by at most half a unit of its 6th digit (5e-6 relative; 1e-5 allowed).
+fn assert_same(what: &str, got: &serde_json::Value, want: &[f64]) {
+    let got: Vec<f64> = got
+        .as_array()
+        .unwrap_or_else(|| panic!("{what}: not an array"))
+        .iter()
+        .map(|v| v.as_f64().expect("a number"))
+        .collect();
+    assert_eq!(got.len(), want.len(), "{what}: length");
+    let mut worst = 0.0f64;
+    for (i, (a, b)) in got.iter().zip(want).enumerate() {
+        let dev = (a - b).abs();
+        assert!(
+            dev <= 1e-5 * b.abs() + 1e-300,
+            "{what}[{i}]: {a} in the exported MJCF, {b} in the composed model"
+        );
+        if *b != 0.0 {
+            worst = worst.max(dev / b.abs());
+        }
+    }
+    eprintln!(
+        "{what}: {} values, largest relative deviation {worst:.1e}",
+        want.len()
+    );
+}
+
 #[test]
 fn exported_mjcf_loads_in_mujoco_python_unchanged() {
     let dir = common::scratch("scene_export");
@@ -179,25 +236,93 @@ fn exported_mjcf_loads_in_mujoco_python_unchanged() {
     );
     let task = common::load_task("stand.toml");
     let sim = wbhold_sim::build(&common::assets(), &task.scene()).unwrap();
-    let script = "import mujoco,sys; m=mujoco.MjModel.from_xml_path(sys.argv[1]); \
-        print(mujoco.mj_versionString(), m.nq, m.nv, m.nu, m.nsensor, m.nsite, m.opt.timestep)";
     let py = std::process::Command::new(common::venv_python())
-        .args(["-c", script, xml.to_str().unwrap()])
+        .args(["-c", MODEL_SCRIPT, xml.to_str().unwrap()])
         .output()
         .expect("python");
-    let stdout = String::from_utf8_lossy(&py.stdout);
     assert!(
         py.status.success(),
         "python failed: {}",
         String::from_utf8_lossy(&py.stderr)
     );
-    let expected = format!(
-        "3.17.0 {} {} {} {} {} 0.001",
-        sim.nq(),
-        sim.nv(),
-        sim.nu(),
-        sim.sensor_names().len(),
-        sim.site_names().len()
+    let got: serde_json::Value = serde_json::from_slice(&py.stdout).expect("the script's JSON");
+    assert_eq!(got["version"], "3.17.0");
+    let m = sim.raw();
+    let ffi = m.ffi();
+    assert_eq!(
+        got["counts"],
+        serde_json::json!([
+            sim.nq(),
+            sim.nv(),
+            sim.nu(),
+            sim.nbody(),
+            ffi.njnt,
+            sim.ngeom(),
+            sim.sensor_names().len(),
+            sim.site_names().len()
+        ]),
+        "nq nv nu nbody njnt ngeom nsensor nsite"
     );
-    assert_eq!(stdout.trim(), expected);
+    assert_eq!(got["timestep"], sim.timestep());
+    assert_eq!(got["body_names"], serde_json::json!(sim.body_names()));
+    assert_eq!(
+        got["actuator_names"],
+        serde_json::json!(sim.actuator_names())
+    );
+    // Masses and inertias, joint limits and damping, friction, and each actuator's gains,
+    // biases and ranges: the dynamics, not only the element counts.
+    assert!(
+        sim.total_mass() > 30.0,
+        "the G1 weighs {} kg",
+        sim.total_mass()
+    );
+    assert_same("body_mass", &got["body_mass"], m.body_mass());
+    assert_same(
+        "body_inertia",
+        &got["body_inertia"],
+        &m.body_inertia().concat(),
+    );
+    assert_eq!(
+        got["jnt_limited"],
+        serde_json::json!(m.jnt_limited()),
+        "jnt_limited"
+    );
+    assert_same("jnt_range", &got["jnt_range"], &m.jnt_range().concat());
+    assert_same(
+        "jnt_actfrcrange",
+        &got["jnt_actfrcrange"],
+        &m.jnt_actfrcrange().concat(),
+    );
+    assert_same("dof_damping", &got["dof_damping"], m.dof_damping());
+    assert_same("dof_armature", &got["dof_armature"], m.dof_armature());
+    assert_same(
+        "geom_friction",
+        &got["geom_friction"],
+        &m.geom_friction().concat(),
+    );
+    assert_same(
+        "actuator_gainprm",
+        &got["actuator_gainprm"],
+        &m.actuator_gainprm().concat(),
+    );
+    assert_same(
+        "actuator_biasprm",
+        &got["actuator_biasprm"],
+        &m.actuator_biasprm().concat(),
+    );
+    assert_eq!(
+        got["actuator_ctrllimited"],
+        serde_json::json!(m.actuator_ctrllimited()),
+        "actuator_ctrllimited"
+    );
+    assert_same(
+        "actuator_ctrlrange",
+        &got["actuator_ctrlrange"],
+        &m.actuator_ctrlrange().concat(),
+    );
+    assert_same(
+        "actuator_forcerange",
+        &got["actuator_forcerange"],
+        &m.actuator_forcerange().concat(),
+    );
 }

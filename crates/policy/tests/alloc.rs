@@ -1,5 +1,8 @@
 //! Heap allocations in the 1 kHz loop: none on PD-only ticks; the policy ticks allocate only
-//! inside tract (input tensors, intermediate values), counted here.
+//! inside tract (its input tensors and intermediate values, `Net::run`), a fixed number per
+//! network that must not grow: each policy step is bounded by the count measured when this
+//! bound was set (HOMIE 74, the AMO stand-in 67, every step alike). wbhold's own code on that
+//! path allocates nothing; lower the bounds if tract's count drops.
 mod common;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -35,13 +38,14 @@ fn allocs() -> u64 {
     ALLOCS.with(|c| c.get())
 }
 
-fn count(policy: wbhold_policy::OnnxPolicy, name: &str) {
+fn count(policy: wbhold_policy::OnnxPolicy, name: &str, max_per_policy_step: u64) {
     let mut rig = common::Rig::new(policy);
     // Warm up (first runs of tract fill its caches).
     for _ in 0..200 {
         rig.tick();
     }
     let (mut pd, mut policy_ticks, mut n_policy) = (0u64, 0u64, 0u64);
+    let (mut most, mut least) = (0u64, u64::MAX);
     for _ in 0..1000 {
         rig.sim.step1();
         rig.upper.compute(&rig.sim, &mut rig.cmd);
@@ -52,6 +56,8 @@ fn count(policy: wbhold_policy::OnnxPolicy, name: &str) {
         if runs {
             policy_ticks += used;
             n_policy += 1;
+            most = most.max(used);
+            least = least.min(used);
         } else {
             pd += used;
         }
@@ -60,16 +66,21 @@ fn count(policy: wbhold_policy::OnnxPolicy, name: &str) {
         rig.sim.step2().expect("stable");
     }
     eprintln!(
-        "{name}: {pd} allocations on {} PD-only ticks; {:.1} per policy step (tract) over {n_policy}",
+        "{name}: {pd} allocations on {} PD-only ticks; {:.1} per policy step (tract) over \
+         {n_policy}, {least} to {most}",
         1000 - n_policy,
         policy_ticks as f64 / n_policy as f64
     );
     assert_eq!(pd, 0, "{name}: PD-only ticks must not allocate");
     assert!(n_policy == 50, "{name}: 50 policy steps in 1 s");
+    assert!(
+        most <= max_per_policy_step,
+        "{name}: a policy step allocated {most} times (bound {max_per_policy_step})"
+    );
 }
 
 #[test]
 fn the_tick_loop_allocates_only_inside_tract() {
-    count(common::homie(), "HOMIE");
-    count(common::amo_standin(), "AMO (stand-in)");
+    count(common::homie(), "HOMIE", 74);
+    count(common::amo_standin(), "AMO (stand-in)", 67);
 }

@@ -68,6 +68,33 @@ fn the_tick_allocates_nothing_with_moves_grips_and_presses() {
     };
     let pinch = |w: &Robot| w.sim().site_xpos(w.zone_site(Side::Left, ArmFrame::Pinch));
     let start = pinch(&world);
+    // What moves, measured on the model: the left arm's joints, the waist's pitch joint and the
+    // gap between the right gripper's pads.
+    let sim = world.sim();
+    let left_arm: Vec<usize> = sim
+        .scalar_joint_names()
+        .iter()
+        .filter(|n| {
+            n.starts_with("left_shoulder")
+                || n.starts_with("left_elbow")
+                || n.starts_with("left_wrist")
+        })
+        .map(|n| sim.joint(n).expect("arm joint").qpos)
+        .collect();
+    assert_eq!(left_arm.len(), 7, "the left arm's joints");
+    let waist_pitch_q = sim.joint("waist_pitch_joint").expect("waist pitch").qpos;
+    let pads = [
+        sim.body_id("right_gripper_left_pad").expect("pad"),
+        sim.body_id("right_gripper_right_pad").expect("pad"),
+    ];
+    let pad_gap =
+        |w: &Robot| wbhold_kin::frames::distance(w.sim().xpos(pads[0]), w.sim().xpos(pads[1]));
+    let arm_q = |w: &Robot| -> Vec<f64> { left_arm.iter().map(|&i| w.sim().qpos()[i]).collect() };
+    let (arm_start, pitch_start, gap_start) = (
+        arm_q(&world),
+        world.sim().qpos()[waist_pitch_q],
+        pad_gap(&world),
+    );
     world.move_arm(Side::Left, &kp, 0.01).unwrap();
     world.grip(Side::Right, GripMode::Force { newtons: 10.0 }, None);
     world.move_waist([0.0, 0.0, 0.1], 0.5);
@@ -88,6 +115,33 @@ fn the_tick_allocates_nothing_with_moves_grips_and_presses() {
     assert!(
         (waist_pitch - 0.1).abs() < 1e-6,
         "waist pitch {waist_pitch}"
+    );
+    // And the joints followed: the arm's joints turned, the waist pitched by its 0.1 rad, the
+    // right gripper's pads came together.
+    let arm_moved = arm_q(&world)
+        .iter()
+        .zip(&arm_start)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let pitched = world.sim().qpos()[waist_pitch_q] - pitch_start;
+    let closed_by = gap_start - pad_gap(&world);
+    eprintln!(
+        "moving: arm joints {arm_moved:.3} rad, waist pitch {pitched:.4} rad, pads {:.1} mm closer, pinch {moved:.3} m",
+        closed_by * 1e3
+    );
+    assert!(
+        arm_moved > 0.2,
+        "the left arm's joints moved only {arm_moved:.3} rad"
+    );
+    assert!(
+        (pitched - 0.1).abs() < 0.02,
+        "the waist pitch joint moved {pitched:.4} rad for a 0.1 rad move"
+    );
+    assert!(
+        closed_by > 0.02,
+        "the right gripper's pads closed by only {:.1} mm",
+        closed_by * 1e3
     );
 
     world

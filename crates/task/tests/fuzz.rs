@@ -59,6 +59,23 @@ duration = 2.0
 [[steps]]
 kind = "hold"
 duration = 1
+
+[[steps]]
+kind = "wait"
+duration = 0.5
+
+[[steps]]
+kind = "wait"
+until = "settled"
+object = "crate"
+duration = 3
+
+[[steps]]
+kind = "wait"
+until = "contact"
+object = "bottle"
+with = "table"
+duration = 2
 "#;
 
 struct XorShift(u64);
@@ -170,16 +187,56 @@ fn mutated_task_files_never_panic() {
         )
         .unwrap_or_else(|e| panic!("{name}: {e}"))
     };
-    // The shipped tasks cover every step kind and the success criteria.
-    let (stand, place, hold_walk) = (
+    // The bases together cover every step kind and every success criterion (checked below):
+    // RICH has the props, objects and `wait` in both forms, three.toml the turn, grasps and
+    // under-arm steps, four.toml the torso, arm, release and handover steps and `inside`.
+    let (stand, place, hold_walk, three, four) = (
         shipped("stand.toml"),
         shipped("place.toml"),
         shipped("hold_walk.toml"),
+        shipped("three.toml"),
+        shipped("four.toml"),
     );
-    let bases = [stand.as_str(), RICH, place.as_str(), hold_walk.as_str()];
+    let bases = [
+        stand.as_str(),
+        RICH,
+        place.as_str(),
+        hold_walk.as_str(),
+        three.as_str(),
+        four.as_str(),
+    ];
+    let (mut steps_seen, mut criteria_seen) = (BTreeSet::new(), BTreeSet::new());
     for base in bases {
-        parse_task_str(base, Path::new("base.toml")).unwrap_or_else(|e| panic!("{e}"));
+        let task = parse_task_str(base, Path::new("base.toml")).unwrap_or_else(|e| panic!("{e}"));
+        let json = serde_json::to_value(&task).expect("a task serialises");
+        for (section, seen) in [("steps", &mut steps_seen), ("success", &mut criteria_seen)] {
+            for entry in json[section].as_array().expect(section) {
+                seen.insert(entry["kind"].as_str().expect("kind").to_owned());
+            }
+        }
     }
+    // The parser's tables of step kinds and criteria, as the generated schema lists them.
+    let schema = wbhold_task::schema::json_schema();
+    let table = |section: &str| -> BTreeSet<String> {
+        schema["properties"][section]["items"]["oneOf"]
+            .as_array()
+            .unwrap_or_else(|| panic!("schema: no {section} kinds"))
+            .iter()
+            .map(|v| {
+                v["properties"]["kind"]["const"]
+                    .as_str()
+                    .expect("kind const")
+                    .to_owned()
+            })
+            .collect()
+    };
+    let (step_kinds, criteria) = (table("steps"), table("success"));
+    assert!(step_kinds.len() >= 14, "step table: {step_kinds:?}");
+    assert!(criteria.len() >= 5, "criteria: {criteria:?}");
+    let missing: Vec<_> = step_kinds.difference(&steps_seen).collect();
+    assert!(missing.is_empty(), "no base has the step kinds {missing:?}");
+    let missing: Vec<_> = criteria.difference(&criteria_seen).collect();
+    assert!(missing.is_empty(), "no base has the criteria {missing:?}");
 
     let mut rng = XorShift(0x9E37_79B9_7F4A_7C15);
     let (mut n_ok, mut n_err) = (0usize, 0usize);

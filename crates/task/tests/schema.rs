@@ -34,34 +34,62 @@ fn every_shipped_task_validates() {
 #[test]
 fn the_schema_rejects_unknown_keys_kinds_and_missing_required_keys() {
     let head = "[task]\nname = \"t\"\n";
-    for (src, at) in [
+    // (source, the JSON pointer the error must name exactly, a fragment its message must have)
+    let cases = [
         (
             format!("{head}[[steps]]\nkind = \"hold\"\nduration = 1\nspeed = 2\n"),
             "/steps/0",
+            "\"speed\":2",
         ),
-        (format!("{head}[[steps]]\nkind = \"fly\"\n"), "/steps/0"),
-        (format!("{head}[[steps]]\nkind = \"hold\"\n"), "/steps/0"),
+        (
+            format!("{head}[[steps]]\nkind = \"fly\"\n"),
+            "/steps/0",
+            "\"kind\":\"fly\"",
+        ),
+        (
+            format!("{head}[[steps]]\nkind = \"hold\"\n"),
+            "/steps/0",
+            "{\"kind\":\"hold\"}",
+        ),
         (
             format!("{head}[[steps]]\nkind = \"walk\"\nvx = \"fast\"\nduration = 1\n"),
             "/steps/0",
+            "\"vx\":\"fast\"",
         ),
+        // A key after `[task]` belongs to the task table, not to the root.
         (
             format!("{head}colour = 1\n[[steps]]\nkind = \"stand\"\nduration = 1\n"),
+            "/task",
+            "'colour' was unexpected",
+        ),
+        // Before any header it is a root key: the root's pointer is the empty string.
+        (
+            format!("colour = 1\n{head}[[steps]]\nkind = \"stand\"\nduration = 1\n"),
             "",
+            "'colour' was unexpected",
         ),
         (
             "[[steps]]\nkind = \"stand\"\nduration = 1\n".to_string(),
             "",
+            "\"task\" is a required property",
         ),
-    ] {
-        match check_schema(&src, Path::new("bad.toml")) {
+    ];
+    let mut wrong = Vec::new();
+    for (src, at, fragment) in &cases {
+        match check_schema(src, Path::new("bad.toml")) {
             Err(TaskError::Schema {
                 at: got, message, ..
             }) => {
-                assert!(got.starts_with(at), "at {got:?} (want {at:?}) for:\n{src}");
-                assert!(!message.is_empty());
+                if got != *at || !message.contains(fragment) {
+                    wrong.push(format!(
+                        "at {got:?} (want {at:?}), message {message:?} (want {fragment:?}) for:\n{src}"
+                    ));
+                }
             }
-            other => panic!("expected a schema error, got {other:?} for:\n{src}"),
+            other => wrong.push(format!(
+                "expected a schema error, got {other:?} for:\n{src}"
+            )),
         }
     }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
