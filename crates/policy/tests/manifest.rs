@@ -6,6 +6,27 @@ use wbhold_policy::manifest::{Block, Manifest};
 use wbhold_policy::{Command, OnnxPolicy, PolicyDir, PolicyError, PolicyLegs};
 
 #[test]
+fn the_task_parser_bounds_commands_by_the_manifests_ranges() {
+    use wbhold_policy::manifest::CommandName;
+    use wbhold_task::PolicyName;
+    for (name, m) in [
+        (PolicyName::Homie, Manifest::homie().expect("homie.toml")),
+        (PolicyName::Amo, Manifest::amo().expect("amo.toml")),
+    ] {
+        let limits = name.command_limits();
+        let range = |c: CommandName| m.commands.get(&c).map(|s| s.range);
+        assert_eq!(Some(limits.vx), range(CommandName::Vx), "{name:?} vx");
+        assert_eq!(Some(limits.vy), range(CommandName::Vy), "{name:?} vy");
+        assert_eq!(
+            limits.yaw_rate,
+            range(CommandName::YawRate),
+            "{name:?} yaw rate"
+        );
+        assert_eq!(limits.height, range(CommandName::Height), "{name:?} height");
+    }
+}
+
+#[test]
 fn shipped_manifests_have_the_spec_layouts() {
     let h = Manifest::homie().expect("homie.toml");
     assert_eq!(h.joints.len(), 27);

@@ -17,6 +17,7 @@
 //! assert_eq!(task.total_duration(), 2.5);
 //! ```
 
+mod commands;
 mod error;
 mod parse;
 pub mod schema;
@@ -30,6 +31,7 @@ pub use wbhold_sim::{
     EndEffector, ObjectSpec, PropKind, PropSpec, RobotBody, SceneDesc, Shape, Side,
 };
 
+pub use commands::CommandLimits;
 pub use error::{Diagnostic, TaskError};
 
 /// Read and validate a task file.

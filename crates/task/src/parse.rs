@@ -567,7 +567,9 @@ fn friction(ctx: &Ctx<'_>, field: &str, v: &SValue<'_>) -> R<[f64; 3]> {
 
 fn object(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<(ObjectSpec, Range<usize>)> {
     t.deny_unknown(ctx, OBJECT_KEYS, None)?;
-    let (name, name_span) = t.req(ctx, "name", SCENE_NAME_ALLOWED, |f, v| scene_name(ctx, f, v))?;
+    let (name, name_span) = t.req(ctx, "name", SCENE_NAME_ALLOWED, |f, v| {
+        scene_name(ctx, f, v)
+    })?;
     let shape_names: Vec<&str> = SHAPES.iter().map(|(n, _)| *n).collect();
     let (shape_name, tag) = t.req(ctx, "shape", &one_of(&shape_names), |f, v| {
         let tag = enum_value(ctx, f, v, SHAPES)?;
@@ -693,7 +695,9 @@ fn prop(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<(PropSpec, Range<usize>)> {
         }
     }
     t.deny_unknown(ctx, &all_keys, None)?;
-    let (name, name_span) = t.req(ctx, "name", SCENE_NAME_ALLOWED, |f, v| scene_name(ctx, f, v))?;
+    let (name, name_span) = t.req(ctx, "name", SCENE_NAME_ALLOWED, |f, v| {
+        scene_name(ctx, f, v)
+    })?;
     let kinds: Vec<(&str, &PropKindDef)> = PROP_KINDS.iter().map(|d| (d.name, d)).collect();
     let kind_names: Vec<&str> = kinds.iter().map(|(n, _)| *n).collect();
     let def = t.req(ctx, "kind", &one_of(&kind_names), |f, v| {
@@ -1216,16 +1220,34 @@ fn step_turn(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
         }
         Ok(a)
     })?;
-    let rate_allowed = "a number in (0, 1.0] (rad/s): HOMIE's trained yaw-rate range";
+    let policy = policy(ctx, t)?;
+    let (most, rate_allowed) = match policy.command_limits().yaw_rate {
+        Some([_, hi]) => (
+            hi,
+            format!(
+                "a number in (0, {hi}] (rad/s): {}'s trained yaw rate (policies/{}.toml \
+                 [commands])",
+                policy.display_name(),
+                policy.as_str()
+            ),
+        ),
+        None => (
+            MAX_TURN_RATE,
+            format!(
+                "a number in (0, {MAX_TURN_RATE}] (rad/s): how fast {}'s heading command turns",
+                policy.display_name()
+            ),
+        ),
+    };
     let yaw_rate = t
         .opt("yaw_rate", |f, v| {
-            crate::value::number_with(ctx, f, v, Check::InRange(1e-6, 1.0), Some(rate_allowed))
+            crate::value::number_with(ctx, f, v, Check::InRange(1e-6, most), Some(&rate_allowed))
         })?
-        .unwrap_or(0.5);
+        .unwrap_or(0.5_f64.min(most));
     Ok(Step::Turn {
         angle_deg,
         yaw_rate,
-        policy: policy(ctx, t)?,
+        policy,
         timeout: opt_seconds(ctx, t, "timeout")?,
     })
 }
@@ -1326,14 +1348,20 @@ fn step_stand(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> 
     })
 }
 
-/// The walking commands a task may give (m/s, m/s, rad/s): what the policies can follow, and
-/// the limits of `wbhold serve`'s teleop.
-const MAX_VX: f64 = 1.5;
-const MAX_VY: f64 = 1.0;
+/// The yaw rate a walk may give a policy that takes no yaw-rate command (AMO steers by its
+/// heading, which the walk turns at this rate), rad/s.
 const MAX_YAW_RATE: f64 = 2.0;
-const VX_ALLOWED: &str = "a number in [-1.5, 1.5] (m/s)";
-const VY_ALLOWED: &str = "a number in [-1, 1] (m/s)";
-const YAW_RATE_ALLOWED: &str = "a number in [-2, 2] (rad/s)";
+/// The turn rate for such a policy, rad/s.
+const MAX_TURN_RATE: f64 = 1.0;
+
+/// `allowed` text of a command bounded by `policy`'s trained range.
+fn trained(policy: PolicyName, lo: f64, hi: f64, unit: &str) -> String {
+    format!(
+        "a number in [{lo}, {hi}] ({unit}): {}'s trained range (policies/{}.toml [commands])",
+        policy.display_name(),
+        policy.as_str()
+    )
+}
 
 fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
     if t.get("object").is_some() || t.get("object_at").is_some() || t.get("to").is_some() {
@@ -1347,16 +1375,23 @@ fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
             Some("give object and object_at with it, or remove it".to_owned()),
         ));
     }
-    // The commands the walking policies can follow (the same limits as `wbhold serve`'s).
-    let vel = |key: &str, max: f64, allowed: &str| -> R<f64> {
+    // The commands the walking policy was trained on (its manifest's [commands]).
+    let policy = policy(ctx, t)?;
+    let limits = policy.command_limits();
+    let vel = |key: &str, [lo, hi]: [f64; 2], unit: &str| -> R<f64> {
+        let allowed = trained(policy, lo, hi, unit);
         Ok(t.opt(key, |f, v| {
-            crate::value::number_with(ctx, f, v, Check::InRange(-max, max), Some(allowed))
+            crate::value::number_with(ctx, f, v, Check::InRange(lo, hi), Some(&allowed))
         })?
         .unwrap_or(0.0))
     };
-    let vx = vel("vx", MAX_VX, VX_ALLOWED)?;
-    let vy = vel("vy", MAX_VY, VY_ALLOWED)?;
-    let yaw_rate = vel("yaw_rate", MAX_YAW_RATE, YAW_RATE_ALLOWED)?;
+    let vx = vel("vx", limits.vx, "m/s")?;
+    let vy = vel("vy", limits.vy, "m/s")?;
+    let yaw_rate = vel(
+        "yaw_rate",
+        limits.yaw_rate.unwrap_or([-MAX_YAW_RATE, MAX_YAW_RATE]),
+        "rad/s",
+    )?;
     let dist_allowed = "a number in (0, 10000] (metres)";
     let dur = opt_seconds(ctx, t, "duration")?;
     let dist = t.opt("distance", |f, v| {
@@ -1400,10 +1435,6 @@ fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
             ));
         }
     };
-    let policies = [("homie", PolicyName::Homie), ("amo", PolicyName::Amo)];
-    let policy = t
-        .opt("policy", |f, v| enum_value(ctx, f, v, &policies))?
-        .unwrap_or_default();
     let timeout = opt_seconds(ctx, t, "timeout")?;
     Ok(Step::Walk(Walk {
         vx,
@@ -1463,21 +1494,19 @@ fn step_walk_to(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step>
     };
     let tolerance =
         opt_positive(ctx, t, "tolerance", "a number > 0 (m)")?.unwrap_or(crate::REACH_TOLERANCE);
+    let policy = policy(ctx, t)?;
+    let top = policy.command_limits().vx[1];
+    let top_allowed = format!(
+        "a number in (0, {top}] (m/s): the top speed, at most {}'s trained vx (policies/{}.toml \
+         [commands])",
+        policy.display_name(),
+        policy.as_str()
+    );
     let vx = t
         .opt("vx", |f, v| {
-            crate::value::number_with(
-                ctx,
-                f,
-                v,
-                Check::PositiveAtMost(MAX_VX),
-                Some("a number in (0, 1.5] (m/s): the top speed"),
-            )
+            crate::value::number_with(ctx, f, v, Check::PositiveAtMost(top), Some(&top_allowed))
         })?
-        .unwrap_or(crate::REACH_SPEED);
-    let policies = [("homie", PolicyName::Homie), ("amo", PolicyName::Amo)];
-    let policy = t
-        .opt("policy", |f, v| enum_value(ctx, f, v, &policies))?
-        .unwrap_or_default();
+        .unwrap_or(crate::REACH_SPEED.min(top));
     Ok(Step::Walk(Walk {
         vx,
         vy: 0.0,
@@ -1517,9 +1546,17 @@ fn opt_seconds(ctx: &Ctx<'_>, t: &Table<'_, '_>, key: &str) -> R<Option<f64>> {
 }
 
 fn step_hold(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
-    let height_allowed = "a number in [0.24, 0.74] (m): the walking policy's base height";
+    // HOMIE's: the policy a hold's height goes to unless AMO walks (see TaskFile::policies).
+    let [lo, hi] = PolicyName::Homie
+        .command_limits()
+        .height
+        .unwrap_or([0.0, 0.0]);
+    let height_allowed = format!(
+        "a number in [{lo}, {hi}] (m): the walking policy's base height (HOMIE's trained range, \
+         policies/homie.toml [commands])"
+    );
     let height = t.opt("height", |f, v| {
-        crate::value::number_with(ctx, f, v, Check::InRange(0.24, 0.74), Some(height_allowed))
+        crate::value::number_with(ctx, f, v, Check::InRange(lo, hi), Some(&height_allowed))
     })?;
     Ok(Step::Hold {
         height,

@@ -655,9 +655,23 @@ fn empty_and_invalid_names() {
 #[test]
 fn names_of_the_scene_and_the_robot_are_reserved() {
     // Objects: each of these is a body, site or geom of the world, the floor or the robot.
-    for name in ["world", "floor", "pelvis", "torso_link", "left_gripper_base", "right_hand_palm", "waist_roll"] {
+    for name in [
+        "world",
+        "floor",
+        "pelvis",
+        "torso_link",
+        "left_gripper_base",
+        "right_hand_palm",
+        "waist_roll",
+    ] {
         let d = err(&format!("{HEAD}{}", object(name, "")));
-        check(&d, "objects[0].name", 8, 8, &["not world, floor, pelvis", "*_link"]);
+        check(
+            &d,
+            "objects[0].name",
+            8,
+            8,
+            &["not world, floor, pelvis", "*_link"],
+        );
         assert!(d.message.contains("is reserved"), "{d}");
         assert!(d.message.contains(&format!("\"{name}\"")), "{d}");
     }
@@ -673,8 +687,11 @@ fn names_of_the_scene_and_the_robot_are_reserved() {
         parse_task_str(&format!("{HEAD}{}", object(name, "")), Path::new("t.toml"))
             .unwrap_or_else(|e| panic!("{name}: {e}"));
     }
-    parse_task_str("[task]\nname = \"pelvis\"\n[[steps]]\nkind = \"hold\"\nduration = 1\n", Path::new("t.toml"))
-        .expect("a task may be called pelvis");
+    parse_task_str(
+        "[task]\nname = \"pelvis\"\n[[steps]]\nkind = \"hold\"\nduration = 1\n",
+        Path::new("t.toml"),
+    )
+    .expect("a task may be called pelvis");
 }
 
 // ----------------------------------------------------------------- misc
@@ -1027,12 +1044,28 @@ fn values_a_run_cannot_honour_are_refused_by_the_parser() {
             "steps[1].vx",
             "value 1e308 is out of range",
         ),
-        ("vx = -2.0\nduration = 1.0", "steps[1].vx", "[-1.5, 1.5]"),
-        ("vy = 1.5\nduration = 1.0", "steps[1].vy", "[-1, 1]"),
+        // The policy's trained ranges (policies/<name>.toml [commands]).
+        (
+            "vx = -2.0\nduration = 1.0",
+            "steps[1].vx",
+            "[-0.8, 1.2] (m/s): HOMIE's trained range",
+        ),
+        ("vx = 1.25\nduration = 1.0", "steps[1].vx", "[-0.8, 1.2]"),
+        ("vy = 0.6\nduration = 1.0", "steps[1].vy", "[-0.5, 0.5]"),
+        (
+            "vx = 0.6\nduration = 1.0\npolicy = \"amo\"",
+            "steps[1].vx",
+            "[-0.5, 0.5] (m/s): AMO's trained range (policies/amo.toml [commands])",
+        ),
         (
             "yaw_rate = 1e308\nduration = 1.0",
             "steps[1].yaw_rate",
-            "[-2, 2]",
+            "[-0.8, 0.8] (rad/s): HOMIE's",
+        ),
+        (
+            "to = [1.0, 0.0]\nvx = 1.3",
+            "steps[1].vx",
+            "(0, 1.2] (m/s): the top speed, at most HOMIE's trained vx",
         ),
         (
             "vx = 0.5\nduration = 1e308",
@@ -1050,6 +1083,30 @@ fn values_a_run_cannot_honour_are_refused_by_the_parser() {
         assert_eq!(d.field, field, "{kv}: {d}");
         assert!(d.to_string().contains(needle), "{kv}: {d}");
         assert!(!d.to_string().contains('\n'), "one line: {d}");
+    }
+    // A turn's rate and a hold's base height likewise.
+    let d = err(&format!(
+        "{HEAD}[[steps]]\nkind = \"turn\"\nangle_deg = 90\nyaw_rate = 0.9\n"
+    ));
+    check(
+        &d,
+        "steps[1].yaw_rate",
+        10,
+        12,
+        &["(0, 0.8] (rad/s): HOMIE's trained yaw rate"],
+    );
+    let d = err(&format!(
+        "{HEAD}[[steps]]\nkind = \"hold\"\nduration = 1\nheight = 0.8\n"
+    ));
+    check(&d, "steps[1].height", 10, 10, &["[0.24, 0.74]"]);
+    // The edges of the ranges are accepted, for each policy.
+    for kv in [
+        "vx = 1.2\nvy = -0.5\nyaw_rate = 0.8\nduration = 1.0",
+        "vx = -0.8\nduration = 1.0",
+        "vx = 0.5\nvy = 0.4\nyaw_rate = 2.0\nduration = 1.0\npolicy = \"amo\"",
+    ] {
+        wbhold_task::parse_task_str(&walk(kv), Path::new("ok.toml"))
+            .unwrap_or_else(|e| panic!("{kv}: {e}"));
     }
     let d = err(&format!("{HEAD}[sim]\ntimestep = 1e-9\n"));
     check(&d, "sim.timestep", 8, 12, &["[0.0001, 0.01]"]);
