@@ -64,6 +64,9 @@ enum Command {
         /// MCAP log path (default: runs/<task>-<UTC time>.mcap).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Write the session summary as JSON here when it ends.
+        #[arg(long)]
+        summary: Option<PathBuf>,
     },
     /// Validate a task file (the parser, the JSON Schema, and composing its scene) without
     /// running it.
@@ -494,6 +497,7 @@ fn real_main() -> Result<bool> {
             host,
             rate,
             out,
+            summary: summary_path,
         } => {
             let stop = Arc::new(AtomicBool::new(false));
             for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
@@ -519,6 +523,9 @@ fn real_main() -> Result<bool> {
             std::io::stdout().flush().ok();
             let summary = serve.run().context("serving")?;
             print!("{}", summary.render());
+            if let Some(path) = summary_path {
+                write_replacing(&path, &(serde_json::to_string_pretty(&summary)? + "\n"))?;
+            }
             Ok(true)
         }
         Command::Check { task } => {

@@ -768,3 +768,141 @@ fn the_slowest_rate_still_stops_on_sigterm_and_an_absurd_one_is_refused() {
         assert!(err.contains("--rate must be in [0.001, 100]"), "{err}");
     }
 }
+
+/// Resident memory of process `pid` (kB), from /proc.
+fn rss_kb(pid: u32) -> u64 {
+    std::fs::read_to_string(format!("/proc/{pid}/status"))
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmRSS:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|v| v.parse().ok())
+        })
+        .expect("VmRSS in /proc/<pid>/status")
+}
+
+/// Every `/events` message of an MCAP file.
+fn logged_events(path: &std::path::Path) -> Vec<String> {
+    let bytes = std::fs::read(path).expect("read mcap");
+    mcap::MessageStream::new(&bytes)
+        .expect("stream")
+        .filter_map(|m| {
+            let m = m.expect("message");
+            (m.channel.topic == "/events")
+                .then(|| Log::decode(&m.data[..]).expect("/events decodes").message)
+        })
+        .collect()
+}
+
+#[test]
+fn dead_clients_cost_bounded_memory_returned_when_they_go_and_are_counted_honestly() {
+    // A daemon of its own, so that its memory and the SDK's reports are this test's alone.
+    let dir = common::scratch("serve_dead_clients");
+    let mcap = dir.join("daemon.mcap");
+    let summary_path = dir.join("summary.json");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_wbhold"))
+        .args(["serve", "--port", "0", "--out"])
+        .arg(&mcap)
+        .arg("--summary")
+        .arg(&summary_path)
+        .current_dir(common::repo())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn wbhold serve");
+    let stderr = child.stderr.take().expect("stderr");
+    let stderr_lines = std::thread::spawn(move || BufReader::new(stderr).lines().count());
+    let mut out = BufReader::new(child.stdout.take().expect("stdout"));
+    let mut line = String::new();
+    out.read_line(&mut line).expect("first line");
+    let port: u16 = line
+        .trim()
+        .rsplit_once(':')
+        .and_then(|(_, rest)| rest.split_whitespace().next())
+        .and_then(|p| p.parse().ok())
+        .unwrap_or_else(|| panic!("no port in {line:?}"));
+    let pid = child.id();
+
+    let mut good = Client::connect(port);
+    good.subscribe(&["/tf"]);
+    collect(&mut good, |m| m.len() >= 100);
+    let before = rss_kb(pid);
+    const DEAD: usize = 30;
+    let topics = [
+        "/scene",
+        "/tf",
+        "/joint_states",
+        "/touch",
+        "/contacts",
+        "/ik_targets",
+        "/tracking_error",
+        "/base_velocity",
+        "/wrist_force",
+        "/events",
+    ];
+    let mut dead: Vec<Client> = (0..DEAD)
+        .map(|_| {
+            let mut c = Client::connect(port);
+            c.subscribe(&topics);
+            c
+        })
+        .collect();
+    // They never read; 4 s on, each one's server queue (1024 messages, 1.3 s of every topic)
+    // is full and it has its copy of the 12 MB scene.
+    let got = collect(&mut good, |m| m.len() >= 400);
+    let with_dead = rss_kb(pid);
+    // They go without closing: the SDK then fails one send per message still queued.
+    dead.clear();
+    let after_got = collect(&mut good, |m| m.len() >= 400);
+    let after = rss_kb(pid);
+    drop(good);
+    let code = terminate(&mut child, PATIENCE);
+    assert!(code.success(), "exit status {code}");
+    let stderr_lines = stderr_lines.join().expect("stderr reader");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary_path).expect("summary written"))
+            .expect("summary JSON");
+    eprintln!("{summary}");
+    let per_client_mb = (with_dead as f64 - before as f64) / DEAD as f64 / 1024.0;
+    let returned = (with_dead as f64 - after as f64) / (with_dead as f64 - before as f64);
+    eprintln!(
+        "RSS: {before} kB before, {with_dead} kB with {DEAD} dead clients ({per_client_mb:.1} MB \
+         each), {after} kB after they went ({:.0} % returned); {stderr_lines} stderr lines",
+        returned * 100.0
+    );
+    // Bounded: the scene and the queue, no more; and given back.
+    assert!(
+        per_client_mb < 20.0,
+        "{per_client_mb:.1} MB per dead client"
+    );
+    assert!(returned > 0.7, "only {:.0} % returned", returned * 100.0);
+    // The live client was served at the log rate throughout.
+    for g in [&got, &after_got] {
+        let span = secs(g[g.len() - 1].log_time - g[0].log_time);
+        let rate = (g.len() - 1) as f64 / span;
+        assert!((70.0..=130.0).contains(&rate), "/tf at {rate} Hz");
+    }
+    // Counted honestly: nobody sent a command or a malformed message.
+    let n = |k: &str| {
+        summary[k]
+            .as_u64()
+            .unwrap_or_else(|| panic!("{k} in {summary}"))
+    };
+    assert_eq!(n("clients_connected"), DEAD as u64 + 1);
+    assert_eq!(n("commands_dropped"), 0);
+    assert_eq!(n("sdk_errors"), 0, "no protocol errors were made");
+    assert_eq!(n("notes_dropped"), 0);
+    assert!(n("connection_errors") >= DEAD as u64, "{summary}");
+    // Reported once per client, not once per queued message, on /events and stderr.
+    let events = logged_events(&mcap);
+    let sdk = events
+        .iter()
+        .filter(|e| e.starts_with("foxglove server:"))
+        .count();
+    assert!((1..=DEAD).contains(&sdk), "{sdk} SDK reports on /events");
+    assert!(
+        stderr_lines <= 2 * DEAD + 10,
+        "{stderr_lines} lines on stderr"
+    );
+}

@@ -61,19 +61,13 @@ impl ServerListener for Listener {
             .counters
             .clients_connected
             .fetch_add(1, Ordering::Relaxed);
-        self.commands.push(Command::Note {
-            level: Level::Info,
-            name: "client".into(),
-            message: "a client connected".into(),
-        });
+        self.commands
+            .report(Level::Info, "client", "a client connected".into());
     }
 
     fn on_client_disconnect(&self) {
-        self.commands.push(Command::Note {
-            level: Level::Info,
-            name: "client".into(),
-            message: "a client disconnected".into(),
-        });
+        self.commands
+            .report(Level::Info, "client", "a client disconnected".into());
     }
 }
 
@@ -220,27 +214,46 @@ impl log::Log for SdkLog {
             return;
         }
         let message = format!("{}", record.args());
-        eprintln!("wbhold serve: foxglove server: {message}");
         let level = if record.level() == log::Level::Error {
             Level::Error
         } else {
             Level::Warning
         };
+        let connection = connection_error_client(&message);
         if let Ok(sinks) = SDK_SINKS.lock() {
             for (_, c) in sinks.iter() {
-                if level == Level::Error {
-                    c.counters.sdk_errors.fetch_add(1, Ordering::Relaxed);
+                match connection {
+                    // A client gone without closing: the SDK logs once per message still
+                    // queued for it. Counted; reported once per client.
+                    Some(client) => {
+                        c.counters.connection_errors.fetch_add(1, Ordering::Relaxed);
+                        if !c.counters.reports.first_for(client) {
+                            continue;
+                        }
+                    }
+                    None if level == Level::Error => {
+                        c.counters.sdk_errors.fetch_add(1, Ordering::Relaxed);
+                    }
+                    None => {}
                 }
-                c.push(Command::Note {
-                    level,
-                    name: "client_error".into(),
-                    message: format!("foxglove server: {message}"),
-                });
+                c.report(level, "client_error", format!("foxglove server: {message}"));
             }
         }
     }
 
     fn flush(&self) {}
+}
+
+/// The client of an SDK report about its connection failing (a send or receive error), e.g.
+/// `Error sending message to client 127.0.0.1:4711: IO error: Broken pipe (os error 32)`.
+fn connection_error_client(message: &str) -> Option<&str> {
+    [
+        "Error sending message to client ",
+        "Error receiving from client ",
+    ]
+    .iter()
+    .find_map(|p| message.strip_prefix(p))
+    .and_then(|rest| rest.split(": ").next())
 }
 
 /// Registers a session for the SDK's reports; the returned id unregisters it.

@@ -3,7 +3,9 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{SyncSender, TrySendError};
-use std::time::Duration;
+use std::time::{Duration, Instant};
+
+use super::reports::{Admit, REPORTS_PER_WINDOW, Reports};
 use wbhold_log::Level;
 
 /// The topic the Teleop panel publishes on.
@@ -52,7 +54,13 @@ pub(crate) struct Counters {
     pub(crate) commands_dropped: AtomicU64,
     /// Errors the SDK reported about client messages (protocol-level garbage).
     pub(crate) sdk_errors: AtomicU64,
+    /// Send and receive errors on clients' connections (a client gone without closing).
+    pub(crate) connection_errors: AtomicU64,
+    /// Notes for `/events` lost because the command channel was full.
+    pub(crate) notes_dropped: AtomicU64,
     pub(crate) clients_connected: AtomicU64,
+    /// The rate limit on reports (stderr and `/events`).
+    pub(crate) reports: Reports,
 }
 
 /// Hands messages to the simulation thread without ever blocking.
@@ -64,27 +72,51 @@ pub(crate) struct Commands {
 
 impl Commands {
     pub(crate) fn push(&self, cmd: Command) -> bool {
+        let note = matches!(cmd, Command::Note { .. });
         match self.tx.try_send(cmd) {
             Ok(()) => true,
             Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
-                self.counters
-                    .commands_dropped
-                    .fetch_add(1, Ordering::Relaxed);
+                let counter = if note {
+                    &self.counters.notes_dropped
+                } else {
+                    &self.counters.commands_dropped
+                };
+                counter.fetch_add(1, Ordering::Relaxed);
                 false
             }
         }
     }
 
+    /// A report for `/events` (and stderr, unless `Info`), within the rate limit: beyond it
+    /// the report is only counted, and the next one that goes out says how many were not.
+    pub(crate) fn report(&self, level: Level, name: &str, message: String) {
+        let after = match self.counters.reports.admit(Instant::now()) {
+            Admit::Suppress => return,
+            Admit::Report { after } => after,
+        };
+        let message = if after > 0 {
+            format!(
+                "{message} (and {after} reports not shown before it: more than \
+                 {REPORTS_PER_WINDOW} a second)"
+            )
+        } else {
+            message
+        };
+        self.push(Command::Note {
+            level,
+            name: name.into(),
+            message,
+        });
+    }
+
     /// A malformed or invalid client request: counted, reported on stderr and `/events`.
     pub(crate) fn reject(&self, what: &str, why: &str) {
         self.counters.rejected.fetch_add(1, Ordering::Relaxed);
-        let message = format!("rejected {what}: {why}");
-        eprintln!("wbhold serve: {message}");
-        self.push(Command::Note {
-            level: Level::Error,
-            name: "client_error".into(),
-            message,
-        });
+        self.report(
+            Level::Error,
+            "client_error",
+            format!("rejected {what}: {why}"),
+        );
     }
 }
 

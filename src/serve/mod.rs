@@ -13,6 +13,7 @@
 mod bridge;
 mod commands;
 mod pacing;
+mod reports;
 
 pub use bridge::{CLIENT_BACKLOG, service_names};
 pub use commands::{Command, TELEOP_TIMEOUT, TELEOP_TOPIC, parse_twist, parse_walk_request};
@@ -102,6 +103,13 @@ pub struct ServeSummary {
     /// Protocol errors the SDK reported (in a process serving several sessions, every
     /// session hears of them: the SDK does not say whose client it was).
     pub sdk_errors: u64,
+    /// Send/receive errors on clients' connections (each client gone without closing its
+    /// connection causes one per message still queued for it).
+    pub connection_errors: u64,
+    /// Reports (stderr and `/events`) counted but not shown: more than 20 a second.
+    pub reports_suppressed: u64,
+    /// Reports for `/events` lost to a full command queue.
+    pub notes_dropped: u64,
     pub clients_connected: u64,
     /// Messages handed to the WebSocket server, and those dropped before it (full live queue).
     pub live_messages: u64,
@@ -117,6 +125,8 @@ impl ServeSummary {
             "serve `{}`: {:.1} s simulated in {:.1} s wall\n\
              commands: {} applied, {} rejected, {} dropped (queue full); protocol errors: {}; \
              clients connected: {}\n\
+             reports: {} connection errors of clients gone without closing (one shown per \
+             client), {} reports not shown (over 20 a second), {} lost (queue full)\n\
              live: {} messages sent, {} dropped (live queue full; the server also drops a slow \
              client's oldest messages beyond {CLIENT_BACKLOG})\n\
              mcap: {} ({} messages)\n",
@@ -128,6 +138,9 @@ impl ServeSummary {
             self.commands_dropped,
             self.sdk_errors,
             self.clients_connected,
+            self.connection_errors,
+            self.reports_suppressed,
+            self.notes_dropped,
             self.live_messages,
             self.live_dropped,
             self.mcap,
@@ -168,6 +181,7 @@ impl Serve {
     /// Parses the task, starts the WebSocket server (the port is bound when this returns),
     /// builds the robot and opens the MCAP log.
     pub fn start(opts: ServeOptions) -> Result<Serve, ServeError> {
+        return_large_buffers_to_the_system();
         if !(opts.rate.is_finite() && (MIN_RATE..=MAX_RATE).contains(&opts.rate)) {
             return Err(ServeError::Option(format!(
                 "--rate must be in [{MIN_RATE}, {MAX_RATE}] simulated seconds per wall second, got {}",
@@ -484,6 +498,9 @@ impl Serve {
             commands_rejected: counters.rejected.load(Ordering::Relaxed),
             commands_dropped: counters.commands_dropped.load(Ordering::Relaxed),
             sdk_errors: counters.sdk_errors.load(Ordering::Relaxed),
+            connection_errors: counters.connection_errors.load(Ordering::Relaxed),
+            reports_suppressed: counters.reports.suppressed(),
+            notes_dropped: counters.notes_dropped.load(Ordering::Relaxed),
             clients_connected: counters.clients_connected.load(Ordering::Relaxed),
             live_messages: counters.live_sent.load(Ordering::Relaxed),
             live_dropped: counters.live_dropped.load(Ordering::Relaxed),
@@ -493,5 +510,22 @@ impl Serve {
                 .map_or(String::new(), |s| s.path.display().to_string()),
             mcap_messages: end.stats.as_ref().map_or(0, |s| s.messages),
         })
+    }
+}
+
+/// Each client is sent its own copy of the 12 MB `/scene` and has its own message queue. glibc
+/// serves such large buffers from mmap only below a threshold that it raises after each one
+/// is freed; above it they come from the heap, which it keeps: a process that served many
+/// clients kept their memory after they left. A fixed threshold (which also stops the
+/// raising) keeps every buffer of 1 MiB or more in mmap, returned when freed.
+fn return_large_buffers_to_the_system() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        const THRESHOLD: libc::c_int = 1 << 20;
+        // SAFETY: mallopt only sets an allocator parameter; it is called before the server's
+        // threads start and is safe to call at any time in any case.
+        unsafe {
+            libc::mallopt(libc::M_MMAP_THRESHOLD, THRESHOLD);
+        }
     }
 }
