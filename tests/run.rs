@@ -212,10 +212,17 @@ fn sigterm_stops_the_run_with_a_valid_log() {
 
 #[test]
 fn unstable_simulation_stops_cleanly_with_the_log_finalised() {
-    // A 10 ms timestep with the 1 kHz gains makes the stiff PD loops diverge.
+    // The crate with a sliding friction of 1e200 (the parser allows any friction >= 0) dropped
+    // 5 cm onto the table: on impact the contact solver's numbers overflow and MuJoCo reports a
+    // non-finite acceleration. (A 10 ms timestep makes the robot fall at 0.35 s instead.)
     let src = std::fs::read_to_string(common::task_path("stand.toml"))
         .unwrap()
-        .replace("timestep = 0.001", "timestep = 0.01");
+        .replace(
+            "friction = [1.0, 0.005, 0.0001]",
+            "friction = [1e200, 0.005, 0.0001]",
+        )
+        .replace("pos = [0.7, 0.0, 0.85]", "pos = [0.7, 0.0, 0.90]");
+    assert!(src.contains("[1e200,") && src.contains("0.90]"), "{src}");
     let dir = common::scratch("unstable");
     let path = dir.join("unstable.toml");
     std::fs::write(&path, src).unwrap();
@@ -225,26 +232,36 @@ fn unstable_simulation_stops_cleanly_with_the_log_finalised() {
     let stray = common::repo().join("MUJOCO_LOG.TXT");
     let _ = std::fs::remove_file(&stray);
     let s = run_task(&task, &o).expect("an unstable run still returns a summary");
-    assert!(!s.success);
-    assert!(
-        s.stop_reason.starts_with("unstable") || s.stop_reason == "fell",
+    assert!(!s.success && !s.fell, "{}", s.render());
+    assert_eq!(
+        s.stop_reason,
+        "unstable: MuJoCo warning: bad qacc (unstable)",
         "{}",
-        s.stop_reason
+        s.render()
     );
     let report = common::validate_mcap_py(&mcap);
     assert_eq!(report["ok"], true);
-    let events = read_mcap(&mcap);
-    assert!(events.contains_key("/events"));
+    // The run was logged up to the impact (the crate falls 5 cm in 0.10 s) and stopped there.
+    let topics = read_mcap(&mcap);
+    let tf = &topics["/tf"];
+    let last_s = (tf[tf.len() - 1] - wbhold_log::DEFAULT_EPOCH_NS) as f64 * 1e-9;
+    assert!(
+        tf.len() >= 5 && (0.05..0.15).contains(&last_s),
+        "{} /tf messages, the last at {last_s} s",
+        tf.len()
+    );
     // MuJoCo's own warning is in the log, and not in a file in the working directory.
-    if let Some(warning) = s.stop_reason.strip_prefix("unstable: MuJoCo warning: ") {
-        let texts = event_texts(&mcap);
-        assert!(
-            texts
-                .iter()
-                .any(|t| t.contains("mujoco") && t.contains("unstable")),
-            "MuJoCo's message ({warning}) on /events: {texts:?}"
-        );
-    }
+    let texts = event_texts(&mcap);
+    assert!(
+        texts
+            .iter()
+            .any(|t| t.contains("mujoco") && t.contains("QACC") && t.contains("unstable")),
+        "MuJoCo's message on /events: {texts:?}"
+    );
+    assert!(
+        texts.iter().any(|t| t.contains("run stopped: unstable")),
+        "{texts:?}"
+    );
     assert!(!stray.exists(), "MuJoCo wrote {}", stray.display());
 }
 
@@ -344,34 +361,76 @@ tolerance = 0.05
 
 #[test]
 fn a_seed_sweep_randomizes_the_scene_and_reports_the_success_rate() {
+    // stand.toml held for 1 s instead of 20.
     let dir = common::scratch("seeds");
-    let summary = dir.join("seeds.json");
-    let out = common::wbhold(&[
-        "run",
-        "tasks/stand.toml",
-        "--seeds",
-        "1..2",
-        "--threads",
-        "2",
-        "--out",
-        dir.to_str().unwrap(),
-        "--summary",
-        summary.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let task = dir.join("stand_1s.toml");
+    let src = std::fs::read_to_string(common::task_path("stand.toml")).unwrap();
+    assert!(src.contains("duration = 20.0"));
+    std::fs::write(&task, src.replace("duration = 20.0", "duration = 1.0")).unwrap();
+    let sweep = |seeds: &str, out: &str| {
+        let (out, summary) = (dir.join(out), dir.join(format!("{out}.json")));
+        let run = common::wbhold(&[
+            "run",
+            task.to_str().unwrap(),
+            "--seeds",
+            seeds,
+            "--threads",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+            "--summary",
+            summary.to_str().unwrap(),
+        ]);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+        (out, v)
+    };
+    let (out, v) = sweep("1..2", "sweep");
     assert_eq!(v["successes"], 2);
+    assert_eq!(v["success_rate"], 1.0);
     assert_eq!(v["runs"].as_array().map(Vec::len), Some(2));
-    assert!(dir.join("seed-1.mcap").exists() && dir.join("seed-2.mcap").exists());
-    // Different seeds start the crate elsewhere (and it stays there on the table).
-    let task = common::load_task("stand.toml");
-    let (a, b) = (task.randomized(1), task.randomized(2));
-    assert_ne!(a.objects[0].pos, b.objects[0].pos);
+    for (run, seed) in v["runs"].as_array().unwrap().iter().zip([1, 2]) {
+        assert_eq!(run["seed"], seed);
+        assert_eq!(run["success"], true, "{run}");
+        assert_eq!(run["stop_reason"], "completed", "{run}");
+    }
+    // The logs show it: each seed started the crate somewhere else, within the randomization
+    // (±2 cm, yaw ±10°) of the file's pose, resting on the table.
+    let poses =
+        [1, 2].map(|n| common::tf_pose(&out.join(format!("seed-{n}.mcap")), "crate", false));
+    eprintln!(
+        "first crate poses: seed 1 {:?}, seed 2 {:?}",
+        poses[0], poses[1]
+    );
+    let dist = |a: &[f64; 7], b: &[f64]| (a[0] - b[0]).hypot(a[1] - b[1]);
+    let (apart, turned) = (
+        dist(&poses[0], &poses[1][..2]),
+        (common::yaw_deg(&poses[0]) - common::yaw_deg(&poses[1])).abs(),
+    );
+    assert!(
+        apart > 5e-4 || turned > 1.0,
+        "seeds 1 and 2 start the crate {apart:.4} m and {turned:.2}° apart"
+    );
+    for p in &poses {
+        let (moved, yaw) = (dist(p, &[0.7, 0.0]), common::yaw_deg(p));
+        assert!(moved > 5e-4 || yaw.abs() > 1.0, "not randomized: {p:?}");
+        assert!(
+            moved < 0.0285 && yaw.abs() < 10.01,
+            "{moved} m, {yaw}°: {p:?}"
+        );
+        assert!((p[2] - 0.85).abs() < 0.005, "on the table: {p:?}");
+    }
+    // The same seed, run again, starts the same.
+    let (again, _) = sweep("1", "again");
+    assert_eq!(
+        common::tf_pose(&again.join("seed-1.mcap"), "crate", false),
+        poses[0]
+    );
     let bad = common::wbhold(&["run", "tasks/stand.toml", "--seeds", "3..1"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--seeds"));

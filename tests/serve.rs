@@ -684,11 +684,22 @@ fn a_stalled_client_holds_up_neither_the_simulation_nor_other_clients() {
     // fill up (the 12 MB /scene alone fills the socket).
     let mut good = Client::connect(d.port);
     good.subscribe(&["/tf"]);
+    let wall = Instant::now();
     let got = collect(&mut good, |m| m.len() >= 501);
+    let wall = wall.elapsed().as_secs_f64();
     let span = secs(got[got.len() - 1].log_time - got[0].log_time);
     let rate = (got.len() - 1) as f64 / span;
-    eprintln!("/tf to the other client while one stalls: {rate:.1} Hz over {span:.2} s of sim");
+    eprintln!(
+        "/tf to the other client while one stalls: {rate:.1} Hz over {span:.2} s of sim in \
+         {wall:.2} s of wall time"
+    );
     assert!((70.0..=130.0).contains(&rate), "/tf at {rate} Hz");
+    // And the simulation kept pace with the wall clock (--rate 1): a loop held up by the
+    // stalled client would fall behind (a generous bound: the machine runs it ~5x real time).
+    assert!(
+        span / wall > 0.5,
+        "{span:.2} s simulated in {wall:.2} s of wall time while a client stalls"
+    );
     let (summary, mcap) = d.stop();
     eprintln!("{}", summary.render());
     drop(stalled);
@@ -700,6 +711,111 @@ fn a_stalled_client_holds_up_neither_the_simulation_nor_other_clients() {
         "{tf} /tf messages for {} s",
         summary.sim_time_s
     );
+}
+
+/// The pelvis position in a `/tf` message.
+fn pelvis(r: &Received) -> Option<[f64; 3]> {
+    let tf = FrameTransforms::decode(&r.data[..]).ok()?;
+    let t = tf
+        .transforms
+        .iter()
+        .find(|t| t.child_frame_id == "pelvis")?
+        .translation
+        .as_ref()?;
+    Some([t.x, t.y, t.z])
+}
+
+#[test]
+fn reset_restores_the_initial_state() {
+    let d = Daemon::start("serve_reset", 2.0);
+    let mut c = Client::connect(d.port);
+    c.subscribe(&["/tf", "/events"]);
+    // A second of standing first: the stretch the motion after the reset is compared with.
+    let start = collect(&mut c, |m| m.iter().filter(|r| r.topic == "/tf").count() >= 100);
+    let p0 = start
+        .iter()
+        .find_map(|r| (r.topic == "/tf").then(|| pelvis(r)).flatten())
+        .expect("pelvis on /tf");
+    // Walk forward until the pelvis is 0.3 m ahead, then reset.
+    let call = c.call("/set_walk", r#"{"vx": 0.4}"#);
+    assert_eq!(c.answer(call).expect("set_walk")["ok"], true);
+    collect(&mut c, |m| {
+        m.iter()
+            .filter(|r| r.topic == "/tf")
+            .filter_map(pelvis)
+            .any(|p| p[0] - p0[0] > 0.3)
+    });
+    let call = c.call("/reset", "{}");
+    assert_eq!(c.answer(call).expect("reset")["ok"], true);
+    collect(&mut c, |m| {
+        let reset = m.iter().position(|r| {
+            r.topic == "/events" && Log::decode(&r.data[..]).is_ok_and(|l| l.message == "reset")
+        });
+        reset.is_some_and(|i| m[i..].iter().filter(|r| r.topic == "/tf").count() >= 250)
+    });
+    let (summary, mcap) = d.stop();
+    eprintln!("{}", summary.render());
+
+    // In the log: the session's start (until the walk command) and the same stretch after the
+    // reset are the same motion, pose for pose: the reset starts the same world from the same
+    // state.
+    let bytes = std::fs::read(&mcap).expect("read mcap");
+    let mut tf: Vec<(u64, [f64; 3])> = Vec::new();
+    let mut reset_at = None;
+    let mut walk_at = None;
+    for m in mcap::MessageStream::new(&bytes).expect("stream") {
+        let m = m.expect("message");
+        let r = Received {
+            topic: m.channel.topic.clone(),
+            log_time: m.log_time,
+            data: m.data.into_owned(),
+        };
+        match r.topic.as_str() {
+            "/tf" => tf.extend(pelvis(&r).map(|p| (r.log_time, p))),
+            "/events" => {
+                let message = Log::decode(&r.data[..]).expect("/events decodes").message;
+                if message == "reset" && reset_at.is_none() {
+                    reset_at = Some(r.log_time);
+                }
+                if message.starts_with("walk vx") && walk_at.is_none() {
+                    walk_at = Some(r.log_time);
+                }
+            }
+            _ => {}
+        }
+    }
+    let reset_at = reset_at.expect("the reset is logged");
+    let walk_at = walk_at.expect("the walk command is logged");
+    let first: Vec<[f64; 3]> = tf
+        .iter()
+        .take_while(|(t, _)| *t < walk_at)
+        .map(|(_, p)| *p)
+        .collect();
+    assert!(first.len() >= 100, "{} /tf before the walk", first.len());
+    let again: Vec<[f64; 3]> = tf
+        .iter()
+        .filter(|(t, _)| *t >= reset_at)
+        .take(first.len())
+        .map(|(_, p)| *p)
+        .collect();
+    assert_eq!(again.len(), first.len(), "as long logged after the reset");
+    let walked = tf
+        .iter()
+        .filter(|(t, _)| *t < reset_at)
+        .map(|(_, p)| p[0] - first[0][0])
+        .fold(f64::MIN, f64::max);
+    assert!(walked > 0.3, "it walked {walked:.3} m before the reset");
+    let worst = first
+        .iter()
+        .zip(&again)
+        .map(|(a, b)| (0..3).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    eprintln!(
+        "pelvis over the {} /tf after the reset vs the session's start: at most {worst:.2e} m \
+         apart",
+        first.len()
+    );
+    assert!(worst == 0.0, "the pelvis after the reset is {worst:.2e} m off its first run");
 }
 
 #[test]

@@ -354,8 +354,35 @@ fn the_variant_examples_succeed_from_the_cli() {
         let s = common::run_task_cli(task, &format!("variant_{task}"));
         assert_eq!(s["success"], true, "{task}: {s}");
         assert_eq!(common::load_task(task).robot.body.as_str(), body);
-        for c in s["criteria"].as_array().into_iter().flatten() {
+        let criteria = s["criteria"].as_array().expect("criteria");
+        assert!(!criteria.is_empty(), "{task} states what success is");
+        for c in criteria {
             assert_eq!(c["ok"], true, "{task}: {c}");
         }
     }
+    // The bare 23-DoF walk: 2 m forward, then a quarter turn left (its criteria say it left the
+    // floor markers where they stood; what the robot did is in the summary and the log).
+    let task = "walk_23dof_bare.toml";
+    let s: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+                .join(format!("variant_{task}/summary.json")),
+        )
+        .expect("summary"),
+    )
+    .expect("JSON");
+    let (start, end) = (
+        common::numbers(&s["pelvis_start"]),
+        common::numbers(&s["pelvis_end"]),
+    );
+    let log = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("variant_{task}/run.mcap"));
+    let turned = common::yaw_deg(&common::tf_pose(&log, "pelvis", true))
+        - common::yaw_deg(&common::tf_pose(&log, "pelvis", false));
+    eprintln!("{task}: pelvis {start:?} -> {end:?}, turned {turned:.1}°");
+    assert!(
+        (end[0] - start[0] - 2.0).abs() < 0.1 && (end[1] - start[1]).abs() < 0.1,
+        "{task}: the pelvis went from {start:?} to {end:?}"
+    );
+    assert!((turned - 90.0).abs() < 5.0, "{task}: turned {turned:.1}°");
 }

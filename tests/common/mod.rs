@@ -224,3 +224,35 @@ pub fn step_on(task: &wbhold_task::TaskFile, kind: &str, object: &str) -> usize 
         .position(|s| s.kind_name() == kind && s.object() == Some(object))
         .unwrap_or_else(|| panic!("a `{kind}` step on `{object}`"))
 }
+
+/// A frame's pose in the first (or the last) `/tf` message of an MCAP log: translation and
+/// rotation, [x, y, z, qx, qy, qz, qw].
+pub fn tf_pose(path: &Path, frame: &str, last: bool) -> [f64; 7] {
+    use foxglove::Decode;
+    let bytes = std::fs::read(path).expect("read mcap");
+    let mut tf = mcap::MessageStream::new(&bytes)
+        .expect("stream")
+        .map(|m| m.expect("message decodes"))
+        .filter(|m| m.channel.topic == "/tf");
+    let msg = if last { tf.last() } else { tf.next() }
+        .unwrap_or_else(|| panic!("{}: no /tf", path.display()));
+    let frames = foxglove::messages::FrameTransforms::decode(&msg.data[..]).expect("/tf decodes");
+    let t = frames
+        .transforms
+        .iter()
+        .find(|t| t.child_frame_id == frame)
+        .unwrap_or_else(|| panic!("{}: no frame `{frame}` in /tf", path.display()));
+    let (p, q) = (
+        t.translation.expect("translation"),
+        t.rotation.expect("rotation"),
+    );
+    [p.x, p.y, p.z, q.x, q.y, q.z, q.w]
+}
+
+/// The yaw (degrees, about world z) of a [`tf_pose`]'s rotation.
+pub fn yaw_deg(pose: &[f64; 7]) -> f64 {
+    let [_, _, _, x, y, z, w] = *pose;
+    (2.0 * (w * z + x * y))
+        .atan2(1.0 - 2.0 * (y * y + z * z))
+        .to_degrees()
+}
