@@ -212,21 +212,22 @@ fn sigterm_stops_the_run_with_a_valid_log() {
 
 #[test]
 fn unstable_simulation_stops_cleanly_with_the_log_finalised() {
-    // The crate with a sliding friction of 1e200 (the parser allows any friction >= 0) dropped
-    // 5 cm onto the table: on impact the contact solver's numbers overflow and MuJoCo reports a
-    // non-finite acceleration. (A 10 ms timestep makes the robot fall at 0.35 s instead.)
+    // The crate with a sliding friction of 1e200 dropped 5 cm onto the table: on impact the
+    // contact solver's numbers overflow and MuJoCo reports a non-finite acceleration. The
+    // parser refuses such a friction (at most 10), so the task is changed after parsing, as a
+    // program using the library may (a 10 ms timestep makes the robot fall at 0.35 s instead).
     let src = std::fs::read_to_string(common::task_path("stand.toml"))
         .unwrap()
-        .replace(
-            "friction = [1.0, 0.005, 0.0001]",
-            "friction = [1e200, 0.005, 0.0001]",
-        )
         .replace("pos = [0.7, 0.0, 0.85]", "pos = [0.7, 0.0, 0.90]");
-    assert!(src.contains("[1e200,") && src.contains("0.90]"), "{src}");
+    assert!(src.contains("0.90]"), "{src}");
     let dir = common::scratch("unstable");
     let path = dir.join("unstable.toml");
-    std::fs::write(&path, src).unwrap();
-    let task = wbhold_task::parse_task_file(&path).unwrap();
+    std::fs::write(&path, src.replace("[1.0, 0.005", "[1e200, 0.005")).unwrap();
+    let refused = wbhold_task::parse_task_file(&path).expect_err("friction 1e200 is refused");
+    assert!(refused.to_string().contains("[0, 10]"), "{refused}");
+    std::fs::write(&path, &src).unwrap();
+    let mut task = wbhold_task::parse_task_file(&path).unwrap();
+    task.objects[0].friction[0] = 1e200;
     let (mut o, mcap) = opts("unstable_run", Some(10.0));
     o.task_path = path;
     let stray = common::repo().join("MUJOCO_LOG.TXT");
@@ -238,6 +239,13 @@ fn unstable_simulation_stops_cleanly_with_the_log_finalised() {
         "unstable: MuJoCo warning: bad qacc (unstable)",
         "{}",
         s.render()
+    );
+    // The summary is of the state it failed in (MuJoCo's automatic reset is off): at the
+    // impact, 0.10 s in, not the initial state.
+    assert!(
+        (0.05..0.15).contains(&s.sim_time_s),
+        "stopped at {} s",
+        s.sim_time_s
     );
     let report = common::validate_mcap_py(&mcap);
     assert_eq!(report["ok"], true);

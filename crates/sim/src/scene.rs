@@ -119,6 +119,10 @@ pub fn compose_with(
         opt.cone = mujoco_rs::mujoco_c::mjtCone::mjCONE_ELLIPTIC as i32;
         opt.impratio = 10.0;
         opt.integrator = mujoco_rs::mujoco_c::mjtIntegrator::mjINT_IMPLICITFAST as i32;
+        // On a bad acceleration MuJoCo would reset the state to the model's and carry on;
+        // wbhold stops the run there instead (`Sim::step2`), and reports the state it failed
+        // in, not the reset one.
+        opt.disableflags |= mujoco_rs::mujoco_c::mjtDisableBit::mjDSBL_AUTORESET as i32;
     }
     delete_all_keys(&mut spec)?;
     for (name, body, pos) in robot.body.extra_sites {
