@@ -731,7 +731,9 @@ fn reset_restores_the_initial_state() {
     let mut c = Client::connect(d.port);
     c.subscribe(&["/tf", "/events"]);
     // A second of standing first: the stretch the motion after the reset is compared with.
-    let start = collect(&mut c, |m| m.iter().filter(|r| r.topic == "/tf").count() >= 100);
+    let start = collect(&mut c, |m| {
+        m.iter().filter(|r| r.topic == "/tf").count() >= 100
+    });
     let p0 = start
         .iter()
         .find_map(|r| (r.topic == "/tf").then(|| pelvis(r)).flatten())
@@ -815,7 +817,10 @@ fn reset_restores_the_initial_state() {
          apart",
         first.len()
     );
-    assert!(worst == 0.0, "the pelvis after the reset is {worst:.2e} m off its first run");
+    assert!(
+        worst == 0.0,
+        "the pelvis after the reset is {worst:.2e} m off its first run"
+    );
 }
 
 #[test]

@@ -74,10 +74,16 @@ fn is_reserved_name(name: &str) -> bool {
         || RESERVED_PREFIXES.iter().any(|p| name.starts_with(p))
         || name.ends_with(RESERVED_SUFFIX)
 }
-const POS_ALLOWED: &str = "an array of 3 finite numbers [x, y, z] (m)";
+const POS_ALLOWED: &str = "an array of 3 numbers in [-1000, 1000] [x, y, z] (m)";
+/// Positions of the robot, objects and props (m): within a kilometre of the origin (1e11 made
+/// MuJoCo's first step fail with "bad qpos").
+const POS: Check = Check::InRange(-1000.0, 1000.0);
 const RGBA_ALLOWED: &str = "an array of 4 numbers in [0, 1] [r, g, b, a]";
-const FRICTION_ALLOWED: &str =
-    "a number >= 0 (sliding) or an array of 3 numbers >= 0 [sliding, torsional, rolling]";
+const FRICTION_ALLOWED: &str = "a number in [0, 10] (sliding) or an array of 3 numbers in \
+     [0, 10] [sliding, torsional, rolling]";
+/// MuJoCo friction coefficients: 10 grips like glue (rubber on rubber is about 1); 1e160 and
+/// more made the contact solver overflow ("bad qacc").
+const FRICTION: Check = Check::InRange(0.0, 10.0);
 const DEG_ALLOWED: &str = "a finite number (degrees)";
 
 pub(crate) fn parse(src: &str, path: &Path) -> Result<TaskFile, Box<Diagnostic>> {
@@ -370,9 +376,7 @@ fn robot(ctx: &Ctx<'_>, field: &str, v: &SValue<'_>) -> R<RobotOptions> {
             .unwrap_or(d.body),
         end_effectors,
         base_pos: t
-            .opt("base_pos", |f, v| {
-                numbers::<3>(ctx, f, v, Check::Finite, POS_ALLOWED)
-            })?
+            .opt("base_pos", |f, v| numbers::<3>(ctx, f, v, POS, POS_ALLOWED))?
             .unwrap_or(d.base_pos),
         base_yaw_deg: t
             .opt("base_yaw_deg", |f, v| number(ctx, f, v, Check::Finite))?
@@ -481,7 +485,7 @@ fn rgba(ctx: &Ctx<'_>, t: &Table<'_, '_>, default: [f32; 4]) -> R<[f32; 4]> {
 
 fn pos(ctx: &Ctx<'_>, t: &Table<'_, '_>) -> R<[f64; 3]> {
     t.req(ctx, "pos", POS_ALLOWED, |f, v| {
-        numbers::<3>(ctx, f, v, Check::Finite, POS_ALLOWED)
+        numbers::<3>(ctx, f, v, POS, POS_ALLOWED)
     })
 }
 
@@ -546,16 +550,11 @@ fn friction(ctx: &Ctx<'_>, field: &str, v: &SValue<'_>) -> R<[f64; 3]> {
     match v.get_ref() {
         DeValue::Integer(_) | DeValue::Float(_) => {
             let [_, torsional, rolling] = ObjectSpec::DEFAULT_FRICTION;
-            let sliding = crate::value::number_with(
-                ctx,
-                field,
-                v,
-                Check::NonNegative,
-                Some(FRICTION_ALLOWED),
-            )?;
+            let sliding =
+                crate::value::number_with(ctx, field, v, FRICTION, Some(FRICTION_ALLOWED))?;
             Ok([sliding, torsional, rolling])
         }
-        DeValue::Array(_) => numbers::<3>(ctx, field, v, Check::NonNegative, FRICTION_ALLOWED),
+        DeValue::Array(_) => numbers::<3>(ctx, field, v, FRICTION, FRICTION_ALLOWED),
         _ => Err(crate::value::wrong_type(
             ctx,
             field,
@@ -912,10 +911,15 @@ pub(crate) const STEP_KINDS: &[StepKindDef] = &[
 
 /// `admittance = [M, B, K]`, or `default`.
 fn admittance(ctx: &Ctx<'_>, t: &Table<'_, '_>, default: [f64; 3]) -> R<[f64; 3]> {
-    let adm_allowed = "an array of 3 numbers [M (kg) > 0, B (N·s/m) > 0, K (N/m) ≥ 0]";
+    // Bounded where the 1 kHz admittance integration stays stable with the default mass.
+    let adm_allowed = "an array of 3 numbers [M (kg) in (0, 100], B (N·s/m) in (0, 10000], \
+                       K (N/m) in [0, 10000]]";
     Ok(t.opt("admittance", |f, v| {
         let a = numbers::<3>(ctx, f, v, Check::Finite, adm_allowed)?;
-        if a[0] > 0.0 && a[1] > 0.0 && a[2] >= 0.0 {
+        if (a[0] > 0.0 && a[0] <= 100.0)
+            && (a[1] > 0.0 && a[1] <= 1e4)
+            && (0.0..=1e4).contains(&a[2])
+        {
             Ok(a)
         } else {
             Err(ctx.diag(
@@ -1262,18 +1266,18 @@ fn step_handover(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step
     let object = object_ref(ctx, t, objects)?;
     let arm = t.opt("arm", |f, v| enum_value(ctx, f, v, &ARMS))?;
     let pos = if arm.is_some() {
-        let allowed = "an array of 3 numbers [x, y, z] (metres): the object's centre from the \
-                       pinch point, in the pinch frame";
+        let allowed = "an array of 3 numbers in [-0.5, 0.5] [x, y, z] (metres): the object's \
+                       centre from the pinch point, in the pinch frame";
         t.opt("pos", |f, v| {
-            numbers::<3>(ctx, f, v, Check::Finite, allowed)
+            numbers::<3>(ctx, f, v, Check::InRange(-0.5, 0.5), allowed)
         })?
         .unwrap_or([0.0; 3])
     } else {
-        let allowed = "an array of 3 numbers [x, y, z] (metres): where the object is held, x \
-                       and y in the pelvis's heading frame, z the world height (or `arm` to \
-                       hand it into a gripper)";
+        let allowed = "an array of 3 numbers in [-2, 2] [x, y, z] (metres): where the object is \
+                       held, x and y in the pelvis's heading frame, z the world height (or `arm` \
+                       to hand it into a gripper)";
         t.req(ctx, "pos", allowed, |f, v| {
-            numbers::<3>(ctx, f, v, Check::Finite, allowed)
+            numbers::<3>(ctx, f, v, Check::InRange(-2.0, 2.0), allowed)
         })?
     };
     let yaw_deg = t

@@ -76,8 +76,6 @@ pub(crate) enum Check {
     Finite,
     /// Finite and > 0.
     Positive,
-    /// Finite and >= 0.
-    NonNegative,
     /// In [0, 1].
     Unit,
     /// In (0, max].
@@ -92,7 +90,6 @@ impl Check {
             && match self {
                 Check::Finite => true,
                 Check::Positive => x > 0.0,
-                Check::NonNegative => x >= 0.0,
                 Check::Unit => (0.0..=1.0).contains(&x),
                 Check::PositiveAtMost(max) => x > 0.0 && x <= max,
                 Check::InRange(lo, hi) => (lo..=hi).contains(&x),
@@ -103,7 +100,6 @@ impl Check {
         match self {
             Check::Finite => "a finite number".to_owned(),
             Check::Positive => "a finite number > 0".to_owned(),
-            Check::NonNegative => "a finite number >= 0".to_owned(),
             Check::Unit => "a number in [0, 1]".to_owned(),
             Check::PositiveAtMost(max) => format!("a number in (0, {max}]"),
             Check::InRange(lo, hi) => format!("a number in [{lo}, {hi}]"),

@@ -516,7 +516,8 @@ fn infinite_position() {
         object("a", "").replace("[0.5, 0.0, 0.85]", "[0.5, inf, 0.85]")
     );
     let d = err(&src);
-    check(&d, "objects[0].pos[1]", 12, 13, &["finite"]);
+    check(&d, "objects[0].pos[1]", 12, 13, &["[-1000, 1000]"]);
+    assert!(d.message.contains("not a finite number"), "{d}");
 }
 
 #[test]
@@ -530,7 +531,7 @@ fn rgba_component_above_one() {
 fn negative_friction_scalar() {
     let src = format!("{HEAD}{}", object("a", "friction = -0.3\n"));
     let d = err(&src);
-    check(&d, "objects[0].friction", 13, 12, &[">= 0"]);
+    check(&d, "objects[0].friction", 13, 12, &["[0, 10]"]);
 }
 
 #[test]
@@ -583,7 +584,7 @@ fn pos_with_two_entries() {
         object("a", "").replace("[0.5, 0.0, 0.85]", "[0.5, 0.0]")
     );
     let d = err(&src);
-    check(&d, "objects[0].pos", 12, 7, &["3 finite numbers"]);
+    check(&d, "objects[0].pos", 12, 7, &["3 numbers in [-1000, 1000]"]);
 }
 
 #[test]
@@ -1110,6 +1111,33 @@ fn values_a_run_cannot_honour_are_refused_by_the_parser() {
     }
     let d = err(&format!("{HEAD}[sim]\ntimestep = 1e-9\n"));
     check(&d, "sim.timestep", 8, 12, &["[0.0001, 0.01]"]);
+    // Friction and positions where MuJoCo's first steps stay finite.
+    for (from, to, field, needle) in [
+        (
+            "mass = 0.5",
+            "mass = 0.5\nfriction = 1e200",
+            "objects[0].friction",
+            "[0, 10]",
+        ),
+        (
+            "mass = 0.5",
+            "mass = 0.5\nfriction = [1, 0.005, 11]",
+            "objects[0].friction[2]",
+            "[0, 10]",
+        ),
+        (
+            "[0.5, 0.0, 0.85]",
+            "[0.5, 0.0, 1e11]",
+            "objects[0].pos[2]",
+            "[-1000, 1000]",
+        ),
+    ] {
+        let d = err(&format!("{HEAD}{}", object("a", "").replace(from, to)));
+        assert_eq!(d.field, field, "{to}: {d}");
+        assert!(d.to_string().contains(needle), "{to}: {d}");
+    }
+    let d = err(&format!("{HEAD}[robot]\nbase_pos = [0, 1001, 0.8]\n"));
+    check(&d, "robot.base_pos[1]", 8, 16, &["[-1000, 1000]"]);
     for (from, to, field) in [
         ("mass = 0.5", "mass = 1e-320", "objects[0].mass"),
         ("mass = 0.5", "mass = 1e308", "objects[0].mass"),
