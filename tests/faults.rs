@@ -280,3 +280,80 @@ fn a_run_killed_with_sigkill_is_recovered_up_to_its_last_chunk() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("notes.txt is not an MCAP file"), "{err}");
 }
+
+#[test]
+fn signals_at_random_moments_always_leave_a_valid_log_or_none() {
+    use std::os::unix::process::ExitStatusExt;
+    let dir = common::scratch("fault-signals");
+    // Fixed-seed moments from 0 to 2.5 s: during start-up (parsing, composing, the scene
+    // written) and in the loop.
+    let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut moments = Vec::new();
+    for _ in 0..8 {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        moments.push(x % 2500);
+    }
+    moments.extend([0, 5]);
+    let mut logged = 0;
+    for (i, ms) in moments.iter().enumerate() {
+        let (sig, name) = if i % 2 == 0 {
+            ("-TERM", 15)
+        } else {
+            ("-INT", 2)
+        };
+        let mcap = dir.join(format!("run-{i}.mcap"));
+        let summary = dir.join(format!("summary-{i}.json"));
+        let child = Command::new(env!("CARGO_BIN_EXE_wbhold"))
+            .args([
+                "run",
+                "tasks/stand.toml",
+                "--duration",
+                "30",
+                "--quiet",
+                "--out",
+            ])
+            .arg(&mcap)
+            .arg("--summary")
+            .arg(&summary)
+            .current_dir(common::repo())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn");
+        std::thread::sleep(Duration::from_millis(*ms));
+        let kill = Command::new("kill")
+            .args([sig, &child.id().to_string()])
+            .status()
+            .expect("kill");
+        assert!(kill.success());
+        let out = child.wait_with_output().expect("wait");
+        let what = format!("SIG{} after {ms} ms", &sig[1..]);
+        match out.status.code() {
+            // Caught: the run stopped as interrupted, its log finalised, the summary written.
+            Some(1) => {
+                let s: serde_json::Value = serde_json::from_str(
+                    &std::fs::read_to_string(&summary).expect("summary written"),
+                )
+                .expect("summary JSON");
+                assert_eq!(s["stop_reason"], "interrupted", "{what}: {s}");
+                let n = strict_message_count(&mcap)
+                    .unwrap_or_else(|e| panic!("{what}: the log does not read: {e}"));
+                assert!(n >= 1, "{what}: {n} messages");
+                logged += 1;
+            }
+            // Before the handler was installed: the default action, and nothing written.
+            None => {
+                assert_eq!(out.status.signal(), Some(name), "{what}");
+                assert!(!mcap.exists(), "{what}: a log was begun before the handler");
+            }
+            Some(code) => panic!("{what}: exit {code}: {}", stderr(&out)),
+        }
+    }
+    assert!(
+        logged >= 6,
+        "only {logged} of {} runs got as far as their log",
+        moments.len()
+    );
+}
