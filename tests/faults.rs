@@ -40,6 +40,23 @@ fn strict_message_count(path: &std::path::Path) -> Result<usize, String> {
     Ok(n)
 }
 
+/// `wbhold log recover IN OUT`: checks it succeeded and that OUT reads strictly and passes
+/// the Python validator; returns what it printed and OUT's message count.
+fn recover_checked(input: &std::path::Path, output: &std::path::Path) -> (String, usize) {
+    let rec = common::wbhold(&[
+        "log",
+        "recover",
+        input.to_str().expect("utf-8"),
+        output.to_str().expect("utf-8"),
+    ]);
+    assert!(rec.status.success(), "{}", stderr(&rec));
+    let said = String::from_utf8_lossy(&rec.stdout).into_owned();
+    let messages = strict_message_count(output).expect("recovered log reads");
+    let report = common::validate_mcap_py(output);
+    assert_eq!(report["ok"], true);
+    (said, messages)
+}
+
 #[test]
 fn a_disk_that_fills_mid_run_stops_it_with_one_line_a_summary_and_a_recoverable_log() {
     let dir = common::scratch("fault-disk-full");
@@ -94,19 +111,8 @@ fn a_disk_that_fills_mid_run_stops_it_with_one_line_a_summary_and_a_recoverable_
         strict_message_count(&mcap).is_err(),
         "the cut log reads whole"
     );
-    let recovered = dir.join("recovered.mcap");
-    let rec = common::wbhold(&[
-        "log",
-        "recover",
-        mcap.to_str().expect("utf-8"),
-        recovered.to_str().expect("utf-8"),
-    ]);
-    assert!(rec.status.success(), "{}", stderr(&rec));
-    let messages = strict_message_count(&recovered).expect("recovered log reads");
+    let (said, messages) = recover_checked(&mcap, &dir.join("recovered.mcap"));
     assert!(messages > 1000, "{messages} messages");
-    let report = common::validate_mcap_py(&recovered);
-    assert_eq!(report["ok"], true);
-    let said = String::from_utf8_lossy(&rec.stdout);
     let span: f64 = said
         .split("spanning ")
         .nth(1)
@@ -234,16 +240,8 @@ fn a_run_killed_with_sigkill_is_recovered_up_to_its_last_chunk() {
     );
 
     let recovered = dir.join("recovered.mcap");
-    let rec = common::wbhold(&[
-        "log",
-        "recover",
-        mcap.to_str().expect("utf-8"),
-        recovered.to_str().expect("utf-8"),
-    ]);
-    assert!(rec.status.success(), "{}", stderr(&rec));
-    let said = String::from_utf8_lossy(&rec.stdout);
+    let (said, messages) = recover_checked(&mcap, &recovered);
     assert!(said.contains("reading stopped at"), "{said}");
-    let messages = strict_message_count(&recovered).expect("recovered log reads");
     assert!(messages > 1000, "{messages}: {said}");
     let report = common::validate_mcap_py(&recovered);
     assert_eq!(report["ok"], true);
@@ -255,16 +253,9 @@ fn a_run_killed_with_sigkill_is_recovered_up_to_its_last_chunk() {
     }
 
     // Recovering the recovered file copies it whole.
-    let again = dir.join("again.mcap");
-    let rec = common::wbhold(&[
-        "log",
-        "recover",
-        recovered.to_str().expect("utf-8"),
-        again.to_str().expect("utf-8"),
-    ]);
-    assert!(rec.status.success());
-    assert!(String::from_utf8_lossy(&rec.stdout).contains("the log was complete"));
-    assert_eq!(strict_message_count(&again), Ok(messages));
+    let (said, again) = recover_checked(&recovered, &dir.join("again.mcap"));
+    assert!(said.contains("the log was complete"), "{said}");
+    assert_eq!(again, messages);
 
     // What is not a log is refused in one line.
     let text = dir.join("notes.txt");

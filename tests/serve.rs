@@ -573,6 +573,15 @@ fn spawn_daemon(
     (child, out, line)
 }
 
+/// The port in the daemon's first line (`… listening on ws://127.0.0.1:PORT …`).
+fn port_in(line: &str) -> u16 {
+    line.trim()
+        .rsplit_once(':')
+        .and_then(|(_, rest)| rest.split_whitespace().next())
+        .and_then(|p| p.parse().ok())
+        .unwrap_or_else(|| panic!("no port in {line:?}"))
+}
+
 /// Sends SIGTERM and waits for the exit, failing if it takes longer than `within`.
 fn terminate(child: &mut std::process::Child, within: Duration) -> std::process::ExitStatus {
     let status = std::process::Command::new("kill")
@@ -598,12 +607,7 @@ fn sigterm_stops_the_daemon_with_a_valid_mcap() {
     let dir = common::scratch("serve_sigterm");
     let mcap = dir.join("daemon.mcap");
     let (mut child, mut out, line) = spawn_daemon("2", &mcap);
-    let port: u16 = line
-        .trim()
-        .rsplit_once(':')
-        .and_then(|(_, rest)| rest.split_whitespace().next())
-        .and_then(|p| p.parse().ok())
-        .unwrap_or_else(|| panic!("no port in {line:?}"));
+    let port = port_in(&line);
 
     let mut c = Client::connect(port);
     c.subscribe(&["/tf"]);
@@ -937,12 +941,7 @@ fn dead_clients_cost_bounded_memory_returned_when_they_go_and_are_counted_honest
     let mut out = BufReader::new(child.stdout.take().expect("stdout"));
     let mut line = String::new();
     out.read_line(&mut line).expect("first line");
-    let port: u16 = line
-        .trim()
-        .rsplit_once(':')
-        .and_then(|(_, rest)| rest.split_whitespace().next())
-        .and_then(|p| p.parse().ok())
-        .unwrap_or_else(|| panic!("no port in {line:?}"));
+    let port = port_in(&line);
     let pid = child.id();
 
     let mut good = Client::connect(port);
