@@ -243,6 +243,8 @@ pub enum LogError {
         #[source]
         source: mcap::McapError,
     },
+    #[error("recovering {} into itself: name another output file", path.display())]
+    RecoverIntoItself { path: PathBuf },
     #[error("{} is not an MCAP file: {source}", path.display())]
     NotMcap {
         path: PathBuf,

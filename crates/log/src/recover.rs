@@ -55,10 +55,9 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered, LogError> {
         _ => false,
     };
     if same {
-        return Err(LogError::InvalidSetup(format!(
-            "recovering {} into itself: name another output file",
-            input.display()
-        )));
+        return Err(LogError::RecoverIntoItself {
+            path: input.to_path_buf(),
+        });
     }
     let bytes = std::fs::read(input).map_err(|source| LogError::Io {
         path: input.to_path_buf(),

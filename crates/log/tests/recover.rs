@@ -129,6 +129,7 @@ fn what_is_not_mcap_or_the_same_file_is_refused() {
     let (path, _) = long_run("recover-self.mcap");
     let before = std::fs::read(&path).expect("read");
     let err = recover(&path, &path).expect_err("into itself");
+    assert!(matches!(err, LogError::RecoverIntoItself { .. }), "{err:?}");
     assert!(err.to_string().contains("into itself"), "{err}");
     assert_eq!(
         std::fs::read(&path).expect("read"),
