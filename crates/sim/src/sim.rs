@@ -4,6 +4,11 @@ use crate::model::Model;
 use mujoco_rs::prelude::*;
 use std::sync::Arc;
 
+/// What [`Sim::state`] holds: everything `mj_step` reads (MuJoCo's "integration" state: time,
+/// qpos, qvel, act, ctrl, applied forces, mocap, the solver's warm start), so a restored state
+/// steps exactly as the original did.
+const STATE_SPEC: u32 = mujoco_rs::mujoco_c::mjtState::mjSTATE_INTEGRATION as u32;
+
 /// MuJoCo's version this build is bound to.
 pub const MUJOCO_VERSION: &str = "3.17.0";
 
@@ -268,9 +273,14 @@ impl Sim {
     /// A full copy of the physical state (time, qpos, qvel, act, …) for determinism checks and
     /// resets.
     pub fn state(&self) -> Box<[f64]> {
-        self.data.state(
-            mujoco_rs::mujoco_c::mjtState::mjSTATE_PHYSICS as u32
-                | mujoco_rs::mujoco_c::mjtState::mjSTATE_TIME as u32,
-        )
+        self.data.state(STATE_SPEC)
+    }
+
+    /// Puts back a state taken with [`Sim::state`] (of this model): benches restart from a
+    /// saved mid-task snapshot with it.
+    pub fn set_state(&mut self, state: &[f64]) -> Result<(), SimError> {
+        self.data
+            .set_state(state, STATE_SPEC)
+            .map_err(|e| SimError::Other(format!("restoring a saved state: {e:?}")))
     }
 }

@@ -139,3 +139,45 @@ fn a_mujoco_warning_reaches_the_caller_and_no_file_in_the_working_directory() {
     assert!(wbhold_sim::take_warnings().is_empty(), "taken once");
     assert!(!stray.exists(), "MuJoCo wrote {}", stray.display());
 }
+
+#[test]
+fn a_restored_state_steps_exactly_as_the_original() {
+    let desc = SceneDesc {
+        objects: vec![cube("cube", [1.0, 0.0, 0.85])],
+        props: vec![table([1.0, 0.0, 0.7])],
+        ..SceneDesc::default()
+    };
+    let mut sim = wbhold_sim::build(&assets(), &desc).unwrap();
+    // Mid-fall, mid-contact: the cube lands on the table and the robot falls.
+    for _ in 0..120 {
+        sim.step().expect("stable");
+    }
+    let saved = sim.state();
+    let run = |sim: &mut wbhold_sim::Sim| {
+        for _ in 0..300 {
+            sim.step().expect("stable");
+        }
+        (sim.time(), sim.qpos().to_vec(), sim.qvel().to_vec())
+    };
+    let first = run(&mut sim);
+    sim.set_state(&saved).expect("restore");
+    assert_eq!(sim.state(), saved, "the state reads back as saved");
+    let again = run(&mut sim);
+    assert!(
+        first.1 != sim_qpos_at(&saved, &sim),
+        "the state moved in 300 steps"
+    );
+    assert_eq!(
+        first, again,
+        "300 steps from a restored state differ from the original's"
+    );
+    assert!(
+        sim.set_state(&saved[..saved.len() - 1]).is_err(),
+        "a short state is refused"
+    );
+}
+
+/// The qpos held in a saved state (after its time entry).
+fn sim_qpos_at(state: &[f64], sim: &wbhold_sim::Sim) -> Vec<f64> {
+    state[1..1 + sim.qpos().len()].to_vec()
+}
