@@ -2,6 +2,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::path::Path;
+use std::time::{Duration, Instant};
 use wbhold_behavior::Sequencer;
 use wbhold_robot::Robot;
 use wbhold_runtime::Runner;
@@ -114,12 +115,39 @@ fn mid_task(file: &str, at: f64, held: &[&str]) -> Runner<Sequencer> {
     runner
 }
 
+/// Ticks of a mid-task sample before the state is put back: 2 s of walking, checked in setup
+/// to stand and hold everything.
+const WINDOW_TICKS: u64 = 2000;
+
+/// From `snapshot`, the run stays up and holds every object in `held` for [`WINDOW_TICKS`].
+fn check_window(runner: &mut Runner<Sequencer>, snapshot: &[f64], held: &[&str], file: &str) {
+    runner
+        .robot_mut()
+        .sim_mut()
+        .set_state(snapshot)
+        .expect("restore");
+    for _ in 0..WINDOW_TICKS {
+        assert_eq!(
+            runner.step(false, false).expect("step"),
+            None,
+            "{file}: the run ended inside the bench window"
+        );
+    }
+    assert!(!runner.robot().fallen(), "{file}: fell inside the window");
+    for o in held {
+        let held = runner.driver().holds().get(o).is_some();
+        assert!(held, "{file}: `{o}` dropped inside the bench window");
+    }
+}
+
 /// The full tick mid-task, walking — one pass of the run loop: the sequencer with its hold
 /// monitor and heading hold, HOMIE (its 50 Hz policy step amortised over the ticks), the wrists
 /// pressing under admittance control, physics, the observers (no log: logging runs on its own
-/// thread). `tasks/hold_walk.toml` 22 s in (one box
-/// against the torso) and `tasks/four.toml` 23 s in (two boxes against the torso's sides, a
-/// bottle in each gripper).
+/// thread) — beside MuJoCo's step alone from the same state. `tasks/hold_walk.toml` 22 s in (one
+/// box against the torso) and `tasks/four.toml` 23 s in (two boxes against the torso's sides, a
+/// bottle in each gripper). Every sample starts from the same saved state and runs at most
+/// [`WINDOW_TICKS`] before it is put back, so every tick measured is a walking, holding one
+/// (without it, criterion's warm-up alone walked `four.toml` into the bin and fell).
 fn bench_task_tick(c: &mut Criterion) {
     for (group, file, at, held) in [
         ("hold_walk", "tasks/hold_walk.toml", 22.0, &["box"][..]),
@@ -131,18 +159,56 @@ fn bench_task_tick(c: &mut Criterion) {
         ),
     ] {
         let mut runner = mid_task(file, at, held);
+        let snapshot = runner.robot().sim().state();
+        check_window(&mut runner, &snapshot, held, file);
         let mut g = c.benchmark_group(group);
+        g.warm_up_time(Duration::from_millis(500));
         g.bench_function(
             "full tick mid-task (sequencer + policy + press + mj_step)",
-            |b| b.iter(|| black_box(&mut runner).step(false, false).expect("step")),
+            |b| {
+                b.iter_custom(|iters| {
+                    let mut spent = Duration::ZERO;
+                    let mut left = iters;
+                    while left > 0 {
+                        let n = left.min(WINDOW_TICKS);
+                        left -= n;
+                        runner
+                            .robot_mut()
+                            .sim_mut()
+                            .set_state(&snapshot)
+                            .expect("restore");
+                        let t0 = Instant::now();
+                        for _ in 0..n {
+                            black_box(&mut runner).step(false, false).expect("step");
+                        }
+                        spent += t0.elapsed();
+                    }
+                    spent
+                })
+            },
         );
+        // MuJoCo's step alone from the same state (with the ctrl the last tick left), the state
+        // put back before every step: what the physics costs at that moment of the task.
+        g.bench_function("mj_step alone, same state", |b| {
+            b.iter_custom(|iters| {
+                let sim = runner.robot_mut().sim_mut();
+                let mut spent = Duration::ZERO;
+                for _ in 0..iters {
+                    sim.set_state(&snapshot).expect("restore");
+                    let t0 = Instant::now();
+                    black_box(&mut *sim).step().expect("stable");
+                    spent += t0.elapsed();
+                }
+                spent
+            })
+        });
         g.finish();
     }
 }
 
 criterion_group! {
     name = benches;
-    config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(4));
+    config = Criterion::default().sample_size(30).measurement_time(Duration::from_secs(4));
     targets = bench_tick, bench_task_tick, bench_variants
 }
 criterion_main!(benches);
