@@ -765,8 +765,11 @@ fn reset_restores_the_initial_state() {
     // In the log: the session's start (until the walk command) and the same stretch after the
     // reset are the same motion, pose for pose: the reset starts the same world from the same
     // state.
+    // The log's /tf in file order, and how many of them came before the walk command and
+    // before the reset (the reset's event shares its log time with the last /tf before it, so
+    // file order, not time, tells them apart).
     let bytes = std::fs::read(&mcap).expect("read mcap");
-    let mut tf: Vec<(u64, [f64; 3])> = Vec::new();
+    let mut tf: Vec<[f64; 3]> = Vec::new();
     let mut reset_at = None;
     let mut walk_at = None;
     for m in mcap::MessageStream::new(&bytes).expect("stream") {
@@ -777,14 +780,14 @@ fn reset_restores_the_initial_state() {
             data: m.data.into_owned(),
         };
         match r.topic.as_str() {
-            "/tf" => tf.extend(pelvis(&r).map(|p| (r.log_time, p))),
+            "/tf" => tf.extend(pelvis(&r)),
             "/events" => {
                 let message = Log::decode(&r.data[..]).expect("/events decodes").message;
                 if message == "reset" && reset_at.is_none() {
-                    reset_at = Some(r.log_time);
+                    reset_at = Some(tf.len());
                 }
                 if message.starts_with("walk vx") && walk_at.is_none() {
-                    walk_at = Some(r.log_time);
+                    walk_at = Some(tf.len());
                 }
             }
             _ => {}
@@ -792,23 +795,13 @@ fn reset_restores_the_initial_state() {
     }
     let reset_at = reset_at.expect("the reset is logged");
     let walk_at = walk_at.expect("the walk command is logged");
-    let first: Vec<[f64; 3]> = tf
-        .iter()
-        .take_while(|(t, _)| *t < walk_at)
-        .map(|(_, p)| *p)
-        .collect();
+    let first = &tf[..walk_at];
     assert!(first.len() >= 100, "{} /tf before the walk", first.len());
-    let again: Vec<[f64; 3]> = tf
-        .iter()
-        .filter(|(t, _)| *t >= reset_at)
-        .take(first.len())
-        .map(|(_, p)| *p)
-        .collect();
+    let again: Vec<[f64; 3]> = tf[reset_at..].iter().take(first.len()).copied().collect();
     assert_eq!(again.len(), first.len(), "as long logged after the reset");
-    let walked = tf
+    let walked = tf[..reset_at]
         .iter()
-        .filter(|(t, _)| *t < reset_at)
-        .map(|(_, p)| p[0] - first[0][0])
+        .map(|p| p[0] - first[0][0])
         .fold(f64::MIN, f64::max);
     assert!(walked > 0.3, "it walked {walked:.3} m before the reset");
     let worst = first
