@@ -350,23 +350,16 @@ fn main() -> std::process::ExitCode {
 /// The error and its causes on one line, `a: b: c`, leaving out a cause whose text the line
 /// already holds (library errors often print their source themselves).
 fn one_line(e: &anyhow::Error) -> String {
-    let mut line = e.to_string();
-    for cause in e.chain().skip(1) {
-        let text = cause.to_string();
-        if !line.contains(&text) {
-            line.push_str(": ");
-            line.push_str(&text);
-        }
-    }
-    line
+    wbhold_runtime::with_causes(e.as_ref())
 }
 
-/// Writes `text` to `path` through a temporary file beside it, so that a failed write (a full
-/// disk) leaves no partial file: the old one, if any, stays.
-fn write_replacing(path: &std::path::Path, text: &str) -> Result<()> {
+/// Writes `value` as pretty JSON (and a newline) to `path` through a temporary file beside it,
+/// so that a failed write (a full disk) leaves no partial file: the old one, if any, stays.
+fn write_json_replacing(path: &std::path::Path, value: &impl serde::Serialize) -> Result<()> {
+    let text = serde_json::to_string_pretty(value)? + "\n";
     if path.metadata().is_ok_and(|m| !m.is_file()) {
         // A device or pipe (`--summary /dev/stdout`): written in place.
-        return std::fs::write(path, text).with_context(|| format!("writing {}", path.display()));
+        return std::fs::write(path, &text).with_context(|| format!("writing {}", path.display()));
     }
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".partial");
@@ -425,7 +418,7 @@ fn real_main() -> Result<bool> {
                 print!("{}", report.render());
                 println!("logs in {}", dir.display());
                 if let Some(path) = summary {
-                    write_replacing(&path, &(serde_json::to_string_pretty(&report)? + "\n"))?;
+                    write_json_replacing(&path, &report)?;
                 }
                 return Ok(report.successes == report.runs.len());
             }
@@ -441,9 +434,7 @@ fn real_main() -> Result<bool> {
                 run_task(&parsed, &opts).with_context(|| format!("running {}", task.display()))?;
             print!("{}", result.render());
             let written = match &summary {
-                Some(path) => {
-                    write_replacing(path, &(serde_json::to_string_pretty(&result)? + "\n"))
-                }
+                Some(path) => write_json_replacing(path, &result),
                 None => Ok(()),
             };
             if let Some(why) = &result.log_error {
@@ -524,7 +515,7 @@ fn real_main() -> Result<bool> {
             let summary = serve.run().context("serving")?;
             print!("{}", summary.render());
             if let Some(path) = summary_path {
-                write_replacing(&path, &(serde_json::to_string_pretty(&summary)? + "\n"))?;
+                write_json_replacing(&path, &summary)?;
             }
             Ok(true)
         }

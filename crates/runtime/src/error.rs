@@ -61,3 +61,20 @@ impl StopReason {
         }
     }
 }
+
+/// `e` and its sources on one line, `a: b: c`, leaving out a source whose text the line already
+/// holds (library errors often print their source themselves; the OS error under an MCAP write
+/// error says which: full disk, file too large, …).
+pub fn with_causes(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut text = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        let more = s.to_string();
+        if !text.contains(&more) {
+            text.push_str(": ");
+            text.push_str(&more);
+        }
+        source = s.source();
+    }
+    text
+}

@@ -15,7 +15,7 @@ mod summary;
 mod task;
 
 pub use drift::Drift;
-pub use error::{RunError, StopReason};
+pub use error::{RunError, StopReason, with_causes};
 pub use mcap::McapLog;
 pub use observer::{Observed, Observer};
 pub use run::{RunOptions, default_mcap_path, run_task, utc_stamp};

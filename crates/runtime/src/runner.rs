@@ -9,22 +9,6 @@ use wbhold_log::{Event, EventSink, Level, LogError, LogStats};
 use wbhold_robot::{Robot, RobotError};
 use wbhold_sim::SimError;
 
-/// `e` and its sources, `a: b: c`, leaving out a source whose text is already there (the
-/// OS error under an MCAP write error says which: full disk, file too large, …).
-fn with_causes(e: &dyn std::error::Error) -> String {
-    let mut text = e.to_string();
-    let mut source = e.source();
-    while let Some(s) = source {
-        let more = s.to_string();
-        if !text.contains(&more) {
-            text.push_str(": ");
-            text.push_str(&more);
-        }
-        source = s.source();
-    }
-    text
-}
-
 /// What a driver says after its update.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Flow {
@@ -218,7 +202,7 @@ impl<D: Driver> Runner<D> {
         match self.step_logged(keep_going, stop) {
             Err(RunError::Log(e)) if self.log.is_some() => {
                 self.log = None;
-                let reason = StopReason::LogFailed(with_causes(&e));
+                let reason = StopReason::LogFailed(crate::error::with_causes(&e));
                 self.abort(&reason)?;
                 Ok(Some(reason))
             }
