@@ -83,15 +83,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered, LogError> {
         path: output.to_path_buf(),
         source,
     })?;
-    let mut writer = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
-        .compression_threads(0)
-        .chunk_size(Some(crate::CHUNK_SIZE))
-        .library(format!(
-            "wbhold-log/{} recover {}",
-            env!("CARGO_PKG_VERSION"),
-            mcap::LIBRARY_IDENTIFIER
-        ))
+    let mut writer = crate::writer::write_options("recover ")
         .create(BufWriter::new(file))
         .map_err(out_err)?;
 

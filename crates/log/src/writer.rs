@@ -125,6 +125,22 @@ pub(crate) struct WriterState {
     events: u64,
 }
 
+/// How wbhold writes MCAP: zstd chunks of [`CHUNK_SIZE`](crate::CHUNK_SIZE), compressed on the
+/// writing thread; `role` (e.g. `"recover "`) goes into the library field after the version.
+pub(crate) fn write_options(role: &str) -> mcap::WriteOptions {
+    mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        // The writer thread is already off the simulation thread; on small machines extra
+        // zstd workers would only compete with the simulation.
+        .compression_threads(0)
+        .chunk_size(Some(crate::CHUNK_SIZE))
+        .library(format!(
+            "wbhold-log/{} {role}{}",
+            env!("CARGO_PKG_VERSION"),
+            mcap::LIBRARY_IDENTIFIER
+        ))
+}
+
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> LogError + '_ {
     move |source| LogError::Io {
         path: path.to_path_buf(),
@@ -220,18 +236,7 @@ impl WriterState {
             std::fs::create_dir_all(parent).map_err(io_err(parent))?;
         }
         let file = File::create(path).map_err(io_err(path))?;
-        let options = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            // The writer thread is already off the simulation thread; on small machines
-            // extra zstd workers would only compete with the simulation.
-            .compression_threads(0)
-            .chunk_size(Some(crate::CHUNK_SIZE))
-            .library(format!(
-                "wbhold-log/{} {}",
-                env!("CARGO_PKG_VERSION"),
-                mcap::LIBRARY_IDENTIFIER
-            ));
-        let mut writer = options
+        let mut writer = write_options("")
             .create(BufWriter::with_capacity(BUF_WRITER_CAPACITY, file))
             .map_err(mcap_err(path))?;
 
