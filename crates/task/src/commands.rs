@@ -67,6 +67,11 @@ impl PolicyName {
         *cell.get_or_init(|| read(src).unwrap_or(NONE))
     }
 
+    /// Where its trained ranges are written: `policies/<name>.toml [commands]`.
+    pub fn commands_table(self) -> String {
+        format!("policies/{}.toml [commands]", self.as_str())
+    }
+
     /// The policy's name as users read it.
     pub fn display_name(self) -> &'static str {
         match self {

@@ -1229,10 +1229,9 @@ fn step_turn(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
         Some([_, hi]) => (
             hi,
             format!(
-                "a number in (0, {hi}] (rad/s): {}'s trained yaw rate (policies/{}.toml \
-                 [commands])",
+                "a number in (0, {hi}] (rad/s): {}'s trained yaw rate ({})",
                 policy.display_name(),
-                policy.as_str()
+                policy.commands_table()
             ),
         ),
         None => (
@@ -1361,9 +1360,9 @@ const MAX_TURN_RATE: f64 = 1.0;
 /// `allowed` text of a command bounded by `policy`'s trained range.
 fn trained(policy: PolicyName, lo: f64, hi: f64, unit: &str) -> String {
     format!(
-        "a number in [{lo}, {hi}] ({unit}): {}'s trained range (policies/{}.toml [commands])",
+        "a number in [{lo}, {hi}] ({unit}): {}'s trained range ({})",
         policy.display_name(),
-        policy.as_str()
+        policy.commands_table()
     )
 }
 
@@ -1501,10 +1500,9 @@ fn step_walk_to(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step>
     let policy = policy(ctx, t)?;
     let top = policy.command_limits().vx[1];
     let top_allowed = format!(
-        "a number in (0, {top}] (m/s): the top speed, at most {}'s trained vx (policies/{}.toml \
-         [commands])",
+        "a number in (0, {top}] (m/s): the top speed, at most {}'s trained vx ({})",
         policy.display_name(),
-        policy.as_str()
+        policy.commands_table()
     );
     let vx = t
         .opt("vx", |f, v| {
@@ -1557,7 +1555,8 @@ fn step_hold(ctx: &Ctx<'_>, t: &Table<'_, '_>, _objects: &[String]) -> R<Step> {
         .unwrap_or([0.0, 0.0]);
     let height_allowed = format!(
         "a number in [{lo}, {hi}] (m): the walking policy's base height (HOMIE's trained range, \
-         policies/homie.toml [commands])"
+         {})",
+        PolicyName::Homie.commands_table()
     );
     let height = t.opt("height", |f, v| {
         crate::value::number_with(ctx, f, v, Check::InRange(lo, hi), Some(&height_allowed))
