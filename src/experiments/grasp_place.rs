@@ -361,10 +361,10 @@ impl Driver for Trial<'_> {
                         let place = &self.setup.place;
                         let params = PlaceParams {
                             grasp: self.grasp.clone().unwrap_or_else(|| self.grasp_params()),
-                            target: robot.target_in_world(place.frame, place.target),
-                            tolerance: place.tolerance,
-                            level: place.level,
-                            home: place.home,
+                            ..PlaceParams::of_step(
+                                place,
+                                robot.target_in_world(place.frame, place.target),
+                            )
                         };
                         match gripper_place(robot, &params) {
                             Ok(stages) => {

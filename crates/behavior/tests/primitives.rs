@@ -23,6 +23,7 @@ fn gripper_place_moves_a_bottle_in_front_of_the_torso() {
             tolerance: 0.03,
             level: false,
             home: true,
+            retract: None,
         };
         let stages = gripper_place(&mut world, &p).unwrap();
         let mut place = StageMachine::new(stages);
@@ -44,6 +45,7 @@ fn a_place_without_home_leaves_the_arm_where_it_retracted() {
             tolerance: 0.03,
             level: false,
             home,
+            retract: None,
         };
         let mut place = StageMachine::new(gripper_place(&mut world, &p).unwrap());
         let r = common::drive(&mut world, &mut place, 20.0);
@@ -76,6 +78,48 @@ fn a_place_without_home_leaves_the_arm_where_it_retracted() {
             );
         }
     }
+}
+
+#[test]
+fn a_place_retracts_as_far_as_asked() {
+    let task = wbhold_task::parse_task_str(SCENE, std::path::Path::new("grasp.toml")).unwrap();
+    let mut ends = Vec::new();
+    for retract in [None, Some([0.08, 0.06])] {
+        let mut world = common::settled(&task, 500);
+        let body = world.objects()[0].body;
+        let p = PlaceParams {
+            grasp: GraspParams::new("bottle", Side::Left, Strategy::Force),
+            target: [0.36, 0.10, 0.74],
+            tolerance: 0.03,
+            level: false,
+            home: false,
+            retract,
+        };
+        let mut place = StageMachine::new(gripper_place(&mut world, &p).unwrap());
+        let r = common::drive(&mut world, &mut place, 20.0);
+        // Placed either way (the place's own check: upright, on target, released).
+        assert_eq!(r, Status::Done, "retract {retract:?}");
+        let pinch = world
+            .sim()
+            .site_xpos(world.zone_site(Side::Left, ArmFrame::Pinch));
+        let c = world.sim().xpos(body);
+        let rel = world.world_to_pelvis(pinch);
+        eprintln!("retract {retract:?}: pinch at {rel:?} from the pelvis, bottle at {c:?}");
+        ends.push((rel, pinch[2] - c[2]));
+    }
+    // 8 cm back instead of the 2F-85's 4 cm: the pinch ends 2–6 cm further back (the pelvis
+    // barely moves; the retract's own tolerance is 2 cm), and no lower above the bottle.
+    let back = ends[0].0[0] - ends[1].0[0];
+    assert!(
+        (0.02..0.06).contains(&back),
+        "the pinch ends {back:.3} m further back"
+    );
+    assert!(
+        ends[1].1 > ends[0].1 - 0.005,
+        "heights above the bottle {:.3} (default) and {:.3} m",
+        ends[0].1,
+        ends[1].1
+    );
 }
 
 #[test]
@@ -205,6 +249,7 @@ fn a_bottle_tilted_in_the_jaws_is_set_down_upright_when_the_place_levels_it() {
             tolerance: 0.03,
             level,
             home: true,
+            retract: None,
         };
         let mut place = StageMachine::new(gripper_place(&mut world, &p).unwrap());
         let r = common::drive(&mut world, &mut place, 20.0);

@@ -818,10 +818,16 @@ pub struct GripperPlace {
     pub level: bool,
     /// Send the arm home after the retract (default); `false` leaves it where it retracted to.
     pub home: bool,
+    /// How far the pinch point backs off along the gripper's heading and rises after the
+    /// release, `[back, up]` (m); `None`: the end effector's own (e.g. 4 cm back, 6 cm up for
+    /// the 2F-85).
+    pub retract: Option<[f64; 2]>,
 }
 
 impl GripperPlace {
     pub const DEFAULT_TOLERANCE: f64 = 0.03;
+    /// Most a place may retract by, each way (m): within the arm's reach from any placement.
+    pub const MAX_RETRACT: f64 = 0.2;
 }
 
 /// Control strategy of a grasp, place or hold (the paper's comparison, Tables III–IV).

@@ -867,6 +867,7 @@ pub(crate) const STEP_KINDS: &[StepKindDef] = &[
             "tolerance",
             "level",
             "home",
+            "retract",
         ],
         parse: step_gripper_place,
     },
@@ -1142,6 +1143,21 @@ fn step_gripper_place(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R
         .unwrap_or(GripperPlace::DEFAULT_TOLERANCE);
     let level = boolean(ctx, t, "level")?.unwrap_or(false);
     let home = boolean(ctx, t, "home")?.unwrap_or(true);
+    let max = GripperPlace::MAX_RETRACT;
+    let allowed = format!("an array of 2 numbers [back, up], each in [0, {max}] (metres)");
+    let retract = t.opt("retract", |f, v| {
+        let r = numbers::<2>(ctx, f, v, Check::Finite, &allowed)?;
+        if r.iter().all(|x| (0.0..=max).contains(x)) {
+            Ok(r)
+        } else {
+            Err(ctx.diag(
+                v.span(),
+                f,
+                format!("invalid retract {r:?}"),
+                Some(allowed.clone()),
+            ))
+        }
+    })?;
     Ok(Step::GripperPlace(GripperPlace {
         grasp,
         target,
@@ -1149,6 +1165,7 @@ fn step_gripper_place(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R
         tolerance,
         level,
         home,
+        retract,
     }))
 }
 

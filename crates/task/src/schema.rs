@@ -58,6 +58,10 @@ fn key_type(section: &str, key: &str) -> Option<Value> {
         }),
         ("props", "size") => nums(3),
         ("steps", "object_at" | "to") => nums(2),
+        ("steps", "retract") => json!({
+            "type": "array", "minItems": 2, "maxItems": 2,
+            "items": {"type": "number", "minimum": 0, "maximum": crate::GripperPlace::MAX_RETRACT}
+        }),
         (_, "rgba") => json!({
             "type": "array", "items": {"type": "number", "minimum": 0, "maximum": 1},
             "minItems": 4, "maxItems": 4

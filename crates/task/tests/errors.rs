@@ -1164,3 +1164,37 @@ fn a_seed_beyond_tomls_integers_is_one_line_naming_the_field() {
     let src = format!("{HEAD}[sim]\nseed = 9223372036854775807\n");
     wbhold_task::check_schema(&src, Path::new("tasks/ok.toml")).expect("validates");
 }
+
+#[test]
+fn gripper_place_retract_is_two_bounded_lengths_or_the_hands_own() {
+    let step = |value: &str| {
+        format!(
+            "{HEAD}{}\n[[steps]]\nkind = \"gripper_place\"\nobject = \"b\"\narm = \"left\"\ntarget = [0.4, 0.1, 0.8]\nretract = {value}\n",
+            object("b", "")
+        )
+    };
+    // The key on line 19 (as in `gripper_place_flag`), its value from column 11.
+    for bad in ["[0.1]", "[0.1, 0.3]", "[-0.01, 0.05]", "0.1"] {
+        let d = err(&step(bad));
+        check(&d, "steps[1].retract", 19, 11, &["[back, up]", "[0, 0.2]"]);
+    }
+    // A wrong element is named with its index, at its own column.
+    let d = err(&step("[0.1, \"up\"]"));
+    assert_eq!(
+        (d.field.as_str(), d.line, d.column),
+        ("steps[1].retract[1]", 19, 17),
+        "{d}"
+    );
+    let parsed = |src: String| match parse_task_str(&src, Path::new("tasks/ok.toml"))
+        .expect("parses")
+        .steps
+        .remove(1)
+    {
+        wbhold_task::Step::GripperPlace(p) => p.retract,
+        s => panic!("parsed {s:?}"),
+    };
+    assert_eq!(parsed(step("[0.1, 0.06]")), Some([0.1, 0.06]));
+    assert_eq!(parsed(step("[0, 0.2]")), Some([0.0, 0.2]));
+    let without = step("x").replace("retract = x\n", "");
+    assert_eq!(parsed(without), None, "left out: the hand's own");
+}

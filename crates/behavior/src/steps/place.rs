@@ -26,6 +26,22 @@ pub struct PlaceParams {
     pub level: bool,
     /// Send the arm home after the retract.
     pub home: bool,
+    /// `[back, up]` of the retract (m); `None`: the end effector's own.
+    pub retract: Option<[f64; 2]>,
+}
+
+impl PlaceParams {
+    /// The parameters a `gripper_place` step gives, its target resolved in the world.
+    pub fn of_step(pl: &GripperPlace, target: [f64; 3]) -> PlaceParams {
+        PlaceParams {
+            grasp: GraspParams::of_step(&pl.grasp),
+            target,
+            tolerance: pl.tolerance,
+            level: pl.level,
+            home: pl.home,
+            retract: pl.retract,
+        }
+    }
 }
 
 /// The pinch site's world pose now.
@@ -153,7 +169,7 @@ pub fn gripper_place(robot: &mut Robot, p: &PlaceParams) -> Result<Vec<Stage>, F
             });
         }
     }
-    let [back, up] = robot.grippers().hand(side).retract;
+    let [back, up] = p.retract.unwrap_or(robot.grippers().hand(side).retract);
     stages.push(Stage::Move {
         name: "retract",
         side,
@@ -254,13 +270,7 @@ impl Place {
 impl Behavior for Place {
     fn start(&mut self, robot: &mut Robot, _: &Holds) -> Result<(), StartError> {
         let pl = &self.step;
-        let params = PlaceParams {
-            grasp: GraspParams::of_step(&pl.grasp),
-            target: robot.target_in_world(pl.frame, pl.target),
-            tolerance: pl.tolerance,
-            level: pl.level,
-            home: pl.home,
-        };
+        let params = PlaceParams::of_step(pl, robot.target_in_world(pl.frame, pl.target));
         self.machine = StageMachine::new(gripper_place(robot, &params)?);
         Ok(())
     }
