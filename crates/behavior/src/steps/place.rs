@@ -190,7 +190,10 @@ pub fn gripper_place(robot: &mut Robot, p: &PlaceParams) -> Result<Vec<Stage>, F
                 duration: 1.0,
             })
         }),
-        tolerance: 0.02,
+        // Not a precision move: half way back and up, the open jaws are already off the
+        // object (the check below tells if they are not), so an arm that reaches only that
+        // far does not fail the place.
+        tolerance: (0.5 * back.hypot(up)).max(0.02),
         settle: 0.1,
         stop_when: None,
     });
