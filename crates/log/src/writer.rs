@@ -130,6 +130,10 @@ pub(crate) struct WriterState {
 pub(crate) fn write_options(role: &str) -> mcap::WriteOptions {
     mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
+        // zstd's fastest level, not its default 3: the writer thread's share of a run's CPU
+        // drops from 11.4 % to 7.1 % (`tasks/place.toml`), a one-core `four.toml` run takes
+        // 0.971× the time, and the file grows 3 %.
+        .compression_level(1)
         // The writer thread is already off the simulation thread; on small machines extra
         // zstd workers would only compete with the simulation.
         .compression_threads(0)
