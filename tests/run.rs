@@ -167,6 +167,15 @@ fn cli_run_exits_zero_and_writes_summary_json() {
     assert_eq!(s["steps"][0]["kind"], "hold");
     assert_eq!(s["objects"][0]["name"], "crate");
     assert!(s["sim_time_s"].as_f64().unwrap() > 0.999);
+    // The physics' share of the wall clock: some of it, never more than all of it.
+    let (physics, wall) = (
+        s["physics_wall_s"].as_f64().expect("physics_wall_s"),
+        s["wall_time_s"].as_f64().unwrap(),
+    );
+    assert!(
+        physics > 0.0 && physics < wall,
+        "physics {physics} s of {wall} s"
+    );
 }
 
 #[test]

@@ -158,6 +158,7 @@ pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError>
         sim_time_s: time,
         wall_time_s: wall_s,
         real_time_factor: if wall_s > 0.0 { time / wall_s } else { 0.0 },
+        physics_wall_s: sim.physics_time().as_secs_f64(),
         fell: end.fell,
         success: ok && !end.fell && criteria_ok,
         stop_reason: reason.label(),

@@ -19,6 +19,8 @@ pub struct Summary {
     pub sim_time_s: f64,
     pub wall_time_s: f64,
     pub real_time_factor: f64,
+    /// Wall-clock seconds of `wall_time_s` spent inside MuJoCo's step (the physics).
+    pub physics_wall_s: f64,
     /// Pelvis below 0.5 m or tilted over 45°.
     pub fell: bool,
     pub success: bool,
@@ -42,11 +44,15 @@ pub struct Summary {
 }
 
 impl Summary {
+    /// The fields that differ between two runs of the same task and seed.
+    pub const WALL_CLOCK_FIELDS: [&str; 4] =
+        ["wall_time_s", "real_time_factor", "physics_wall_s", "mcap"];
+
     /// The summary without wall-clock fields, for comparing two runs.
     pub fn simulated(&self) -> serde_json::Value {
         let mut v = serde_json::to_value(self).unwrap_or_default();
         if let Some(o) = v.as_object_mut() {
-            for k in ["wall_time_s", "real_time_factor", "mcap"] {
+            for k in Summary::WALL_CLOCK_FIELDS {
                 o.remove(k);
             }
         }
@@ -62,8 +68,12 @@ impl Summary {
             self.task, self.seed, self.stop_reason
         );
         s += &format!(
-            "  sim {:.2} s in {:.2} s wall: {:.1}× real time\n",
-            self.sim_time_s, self.wall_time_s, self.real_time_factor
+            "  sim {:.2} s in {:.2} s wall: {:.1}× real time (MuJoCo's step: {:.2} s of it, {:.0} %)\n",
+            self.sim_time_s,
+            self.wall_time_s,
+            self.real_time_factor,
+            self.physics_wall_s,
+            100.0 * self.physics_wall_s / self.wall_time_s.max(1e-9)
         );
         s += &format!(
             "  fell: {}   pelvis: up to {:.3} m from where it stood at 1 s, ends at z {:.3} m\n",

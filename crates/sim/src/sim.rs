@@ -43,6 +43,8 @@ pub struct Sim {
     model: Model,
     data: MjData<Arc<MjModel>>,
     warnings_seen: [i32; 8],
+    /// Wall time spent in MuJoCo's stepping ([`Sim::physics_time`]).
+    physics: std::time::Duration,
 }
 
 impl std::fmt::Debug for Sim {
@@ -74,6 +76,7 @@ impl Sim {
             model,
             data,
             warnings_seen: [0; 8],
+            physics: std::time::Duration::ZERO,
         })
     }
 
@@ -212,20 +215,33 @@ impl Sim {
     /// First half of a step: kinematics, CoM, bias forces for the current state. Controllers
     /// read the state between [`Sim::step1`] and [`Sim::step2`].
     pub fn step1(&mut self) {
+        let t0 = std::time::Instant::now();
         self.data.step1();
+        self.physics += t0.elapsed();
     }
 
     /// Second half of a step: dynamics with the current ctrl, integration. Returns an error when
     /// the state is no longer finite or MuJoCo raised a warning (bad qacc, full contact buffer…).
     pub fn step2(&mut self) -> Result<(), SimError> {
+        let t0 = std::time::Instant::now();
         self.data.step2();
+        self.physics += t0.elapsed();
         self.check_stable()
     }
 
     /// step1 + step2 with the ctrl already in place.
     pub fn step(&mut self) -> Result<(), SimError> {
+        let t0 = std::time::Instant::now();
         self.data.step();
+        self.physics += t0.elapsed();
         self.check_stable()
+    }
+
+    /// Wall time spent inside MuJoCo's stepping (`mj_step`, `mj_step1`, `mj_step2`) since this
+    /// `Sim` was made: what a run's physics cost, beside everything else it did. Two clock
+    /// reads per call (≈ 40 ns against a step of 0.1–0.3 ms); not part of the simulated state.
+    pub fn physics_time(&self) -> std::time::Duration {
+        self.physics
     }
 
     fn check_stable(&mut self) -> Result<(), SimError> {
