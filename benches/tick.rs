@@ -187,6 +187,34 @@ fn bench_task_tick(c: &mut Criterion) {
                 })
             },
         );
+        // The same ticks with the time inside MuJoCo's step taken out (`Sim::physics_time`):
+        // what wbhold's own code costs per tick, on exactly the states the full tick runs.
+        g.bench_function(
+            "our part of the full tick (the tick minus its mj_step)",
+            |b| {
+                b.iter_custom(|iters| {
+                    let mut spent = Duration::ZERO;
+                    let mut left = iters;
+                    while left > 0 {
+                        let n = left.min(WINDOW_TICKS);
+                        left -= n;
+                        runner
+                            .robot_mut()
+                            .sim_mut()
+                            .set_state(&snapshot)
+                            .expect("restore");
+                        let physics0 = runner.robot().sim().physics_time();
+                        let t0 = Instant::now();
+                        for _ in 0..n {
+                            black_box(&mut runner).step(false, false).expect("step");
+                        }
+                        let physics = runner.robot().sim().physics_time() - physics0;
+                        spent += t0.elapsed().saturating_sub(physics);
+                    }
+                    spent
+                })
+            },
+        );
         // MuJoCo's step alone from the same state (with the ctrl the last tick left), the state
         // put back before every step: what the physics costs at that moment of the task.
         g.bench_function("mj_step alone, same state", |b| {
