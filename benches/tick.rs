@@ -140,6 +140,34 @@ fn check_window(runner: &mut Runner<Sequencer>, snapshot: &[f64], held: &[&str],
     }
 }
 
+/// `iters` ticks of the run from `snapshot`, put back every [`WINDOW_TICKS`]: their wall time
+/// and, of it, the time inside MuJoCo's step.
+fn ticks_from(
+    runner: &mut Runner<Sequencer>,
+    snapshot: &[f64],
+    iters: u64,
+) -> (Duration, Duration) {
+    let (mut all, mut physics) = (Duration::ZERO, Duration::ZERO);
+    let mut left = iters;
+    while left > 0 {
+        let n = left.min(WINDOW_TICKS);
+        left -= n;
+        runner
+            .robot_mut()
+            .sim_mut()
+            .set_state(snapshot)
+            .expect("restore");
+        let physics0 = runner.robot().sim().physics_time();
+        let t0 = Instant::now();
+        for _ in 0..n {
+            black_box(&mut *runner).step(false, false).expect("step");
+        }
+        all += t0.elapsed();
+        physics += runner.robot().sim().physics_time() - physics0;
+    }
+    (all, physics)
+}
+
 /// The full tick mid-task, walking — one pass of the run loop: the sequencer with its hold
 /// monitor and heading hold, HOMIE (its 50 Hz policy step amortised over the ticks), the wrists
 /// pressing under admittance control, physics, the observers (no log: logging runs on its own
@@ -165,27 +193,7 @@ fn bench_task_tick(c: &mut Criterion) {
         g.warm_up_time(Duration::from_millis(500));
         g.bench_function(
             "full tick mid-task (sequencer + policy + press + mj_step)",
-            |b| {
-                b.iter_custom(|iters| {
-                    let mut spent = Duration::ZERO;
-                    let mut left = iters;
-                    while left > 0 {
-                        let n = left.min(WINDOW_TICKS);
-                        left -= n;
-                        runner
-                            .robot_mut()
-                            .sim_mut()
-                            .set_state(&snapshot)
-                            .expect("restore");
-                        let t0 = Instant::now();
-                        for _ in 0..n {
-                            black_box(&mut runner).step(false, false).expect("step");
-                        }
-                        spent += t0.elapsed();
-                    }
-                    spent
-                })
-            },
+            |b| b.iter_custom(|iters| ticks_from(&mut runner, &snapshot, iters).0),
         );
         // The same ticks with the time inside MuJoCo's step taken out (`Sim::physics_time`):
         // what wbhold's own code costs per tick, on exactly the states the full tick runs.
@@ -193,25 +201,8 @@ fn bench_task_tick(c: &mut Criterion) {
             "our part of the full tick (the tick minus its mj_step)",
             |b| {
                 b.iter_custom(|iters| {
-                    let mut spent = Duration::ZERO;
-                    let mut left = iters;
-                    while left > 0 {
-                        let n = left.min(WINDOW_TICKS);
-                        left -= n;
-                        runner
-                            .robot_mut()
-                            .sim_mut()
-                            .set_state(&snapshot)
-                            .expect("restore");
-                        let physics0 = runner.robot().sim().physics_time();
-                        let t0 = Instant::now();
-                        for _ in 0..n {
-                            black_box(&mut runner).step(false, false).expect("step");
-                        }
-                        let physics = runner.robot().sim().physics_time() - physics0;
-                        spent += t0.elapsed().saturating_sub(physics);
-                    }
-                    spent
+                    let (all, physics) = ticks_from(&mut runner, &snapshot, iters);
+                    all.saturating_sub(physics)
                 })
             },
         );
