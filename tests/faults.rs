@@ -241,7 +241,13 @@ fn a_run_killed_with_sigkill_is_recovered_up_to_its_last_chunk() {
 
     let recovered = dir.join("recovered.mcap");
     let (said, messages) = recover_checked(&mcap, &recovered);
-    assert!(said.contains("reading stopped at"), "{said}");
+    // Killed inside a chunk, reading stops at the cut one; killed just after a chunk was
+    // written whole (it happens), the file simply ends before its data-end record. Either way
+    // it is not a complete log.
+    assert!(
+        said.contains("reading stopped at") || said.contains("ends without its data-end record"),
+        "{said}"
+    );
     assert!(messages > 1000, "{messages}: {said}");
     let report = common::validate_mcap_py(&recovered);
     assert_eq!(report["ok"], true);
