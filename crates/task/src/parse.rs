@@ -910,26 +910,37 @@ pub(crate) const STEP_KINDS: &[StepKindDef] = &[
     },
 ];
 
-/// `admittance = [M, B, K]`, or `default`.
-fn admittance(ctx: &Ctx<'_>, t: &Table<'_, '_>, default: [f64; 3]) -> R<[f64; 3]> {
-    // Bounded where the 1 kHz admittance integration stays stable with the default mass.
-    let adm_allowed = "an array of 3 numbers [M (kg) in (0, 100], B (N·s/m) in (0, 10000], \
-                       K (N/m) in [0, 10000]]";
-    Ok(t.opt("admittance", |f, v| {
-        let a = numbers::<3>(ctx, f, v, Check::Finite, adm_allowed)?;
-        if (a[0] > 0.0 && a[0] <= 100.0)
-            && (a[1] > 0.0 && a[1] <= 1e4)
-            && (0.0..=1e4).contains(&a[2])
-        {
+/// An optional array of `N` finite numbers under `key` that `valid` accepts; otherwise the
+/// diagnostic says `invalid <key> [..]` and `allowed`.
+fn opt_numbers_where<const N: usize>(
+    ctx: &Ctx<'_>,
+    t: &Table<'_, '_>,
+    key: &str,
+    allowed: &str,
+    valid: impl Fn(&[f64; N]) -> bool,
+) -> R<Option<[f64; N]>> {
+    t.opt(key, |f, v| {
+        let a = numbers::<N>(ctx, f, v, Check::Finite, allowed)?;
+        if valid(&a) {
             Ok(a)
         } else {
             Err(ctx.diag(
                 v.span(),
                 f,
-                format!("invalid admittance {a:?}"),
-                Some(adm_allowed.to_owned()),
+                format!("invalid {key} {a:?}"),
+                Some(allowed.to_owned()),
             ))
         }
+    })
+}
+
+/// `admittance = [M, B, K]`, or `default`.
+fn admittance(ctx: &Ctx<'_>, t: &Table<'_, '_>, default: [f64; 3]) -> R<[f64; 3]> {
+    // Bounded where the 1 kHz admittance integration stays stable with the default mass.
+    let adm_allowed = "an array of 3 numbers [M (kg) in (0, 100], B (N·s/m) in (0, 10000], \
+                       K (N/m) in [0, 10000]]";
+    Ok(opt_numbers_where(ctx, t, "admittance", adm_allowed, |a| {
+        (a[0] > 0.0 && a[0] <= 100.0) && (a[1] > 0.0 && a[1] <= 1e4) && (0.0..=1e4).contains(&a[2])
     })?
     .unwrap_or(default))
 }
@@ -1145,18 +1156,8 @@ fn step_gripper_place(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R
     let home = boolean(ctx, t, "home")?.unwrap_or(true);
     let max = GripperPlace::MAX_RETRACT;
     let allowed = format!("an array of 2 numbers [back, up], each in [0, {max}] (metres)");
-    let retract = t.opt("retract", |f, v| {
-        let r = numbers::<2>(ctx, f, v, Check::Finite, &allowed)?;
-        if r.iter().all(|x| (0.0..=max).contains(x)) {
-            Ok(r)
-        } else {
-            Err(ctx.diag(
-                v.span(),
-                f,
-                format!("invalid retract {r:?}"),
-                Some(allowed.clone()),
-            ))
-        }
+    let retract = opt_numbers_where(ctx, t, "retract", &allowed, |r: &[f64; 2]| {
+        r.iter().all(|x| (0.0..=max).contains(x))
     })?;
     Ok(Step::GripperPlace(GripperPlace {
         grasp,
