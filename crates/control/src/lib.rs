@@ -8,6 +8,8 @@
 //! - [`traj`]: minimum-jerk and spline references with consistent q, q̇, q̈;
 //! - [`Grippers`]: any hand (2F-85, Allegro synergies, none) in position and grip-force modes;
 //! - [`Admittance`]: admittance control of a contact force along a normal (paper Eq. 2);
+//! - [`VelocityTracker`]: an outer loop on the measured base velocity that trims a walking
+//!   policy's command (opt-in: the `walk` step's `track_velocity`);
 //! - [`WholeBody`]: all of the above writing one torque command per tick.
 //!
 //! Controllers read the simulation between `Sim::step1` and `Sim::step2` (kinematics, CoM and
@@ -20,10 +22,12 @@ mod gripper;
 mod standing;
 pub mod traj;
 mod upper;
+mod velocity_tracker;
 pub use admittance::{Admittance, AdmittanceParams};
 pub use gripper::{GripMode, Grippers, Synergy};
 pub use standing::{StandConfig, StandingController};
 pub use upper::{CASCADE_GAINS, CascadeGains, UpperBodyController, Variant};
+pub use velocity_tracker::{TRACKER_GAINS, TrackerGains, VelocityTracker};
 
 /// Errors of the control crate.
 #[derive(Debug, thiserror::Error)]

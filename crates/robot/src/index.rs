@@ -26,6 +26,8 @@ pub struct Zone {
 #[derive(Debug, Clone)]
 pub struct ModelIndex {
     pub pelvis: usize,
+    /// The floating base's first velocity address (linear velocity, world frame).
+    pub base_dof: usize,
     /// Shoulder (pitch link) body of each arm.
     pub shoulders: [usize; 2],
     /// Wrist force sensor (sensordata address) and its site, per side.
@@ -85,6 +87,7 @@ impl ModelIndex {
         };
         Ok(ModelIndex {
             pelvis: sim.body_id("pelvis")?,
+            base_dof: sim.joint("floating_base_joint")?.dof,
             shoulders: [
                 sim.body_id("left_shoulder_pitch_link")?,
                 sim.body_id("right_shoulder_pitch_link")?,

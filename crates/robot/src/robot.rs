@@ -10,7 +10,7 @@ use wbhold_control::{
     AdmittanceParams, GripMode, Grippers, StandConfig, UpperBodyController, Variant, WholeBody,
     place_robot,
 };
-use wbhold_kin::frames::{Heading, tilt_deg};
+use wbhold_kin::frames::{Heading, tilt_deg, unrotate_yaw, yaw_of_quat};
 use wbhold_kin::{IkError, Pose};
 use wbhold_sim::scene::SceneOptions;
 use wbhold_sim::{Assets, Side, Sim, SimError};
@@ -188,6 +188,15 @@ impl Robot {
     /// The task objects, in the task's order.
     pub fn objects(&self) -> &[Object] {
         &self.index.objects
+    }
+
+    /// The pelvis's horizontal velocity in its heading frame (m/s: forward, left), as a walking
+    /// policy's command is given.
+    pub fn planar_velocity(&self) -> [f64; 2] {
+        let v = &self.sim.qvel()[self.index.base_dof..self.index.base_dof + 2];
+        let yaw = yaw_of_quat(self.sim.xquat(self.index.pelvis));
+        let [vx, vy, _] = unrotate_yaw(yaw, [v[0], v[1], 0.0]);
+        [vx, vy]
     }
 
     /// The pelvis's heading frame now.
