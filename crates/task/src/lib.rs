@@ -937,6 +937,9 @@ pub struct Walk {
     pub policy: PolicyName,
     /// Give up (step fails) after this many seconds; default: twice the expected time + 5 s.
     pub timeout: Option<f64>,
+    /// Closed-loop velocity tracking: an outer loop on the measured base velocity trims the
+    /// policy's command so the mean velocity is `vx`, `vy` (straight walks; default off).
+    pub track_velocity: bool,
 }
 
 impl Step {

@@ -838,6 +838,7 @@ pub(crate) const STEP_KINDS: &[StepKindDef] = &[
             "object_at",
             "to",
             "tolerance",
+            "track_velocity",
         ],
         parse: step_walk,
     },
@@ -1457,6 +1458,7 @@ fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
         }
     };
     let timeout = opt_seconds(ctx, t, "timeout")?;
+    let track_velocity = boolean(ctx, t, "track_velocity")?.unwrap_or(false);
     Ok(Step::Walk(Walk {
         vx,
         vy,
@@ -1464,12 +1466,13 @@ fn step_walk(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
         until,
         policy,
         timeout,
+        track_velocity,
     }))
 }
 
 /// A walk until an object is at a place relative to the robot.
 fn step_walk_to(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step> {
-    for key in ["vy", "yaw_rate", "duration", "distance"] {
+    for key in ["vy", "yaw_rate", "duration", "distance", "track_velocity"] {
         if let Some(v) = t.get(key) {
             return Err(ctx.diag(
                 v.span(),
@@ -1538,6 +1541,7 @@ fn step_walk_to(ctx: &Ctx<'_>, t: &Table<'_, '_>, objects: &[String]) -> R<Step>
         }),
         policy,
         timeout: opt_seconds(ctx, t, "timeout")?,
+        track_velocity: false,
     }))
 }
 

@@ -86,7 +86,7 @@ fn key_type(section: &str, key: &str) -> Option<Value> {
         (_, "at") => one_of_strings(&["front", "side"]),
         (_, "approach") => one_of_strings(&["over", "direct"]),
         (_, "frame") => one_of_strings(&["world", "pelvis", "heading"]),
-        (_, "pre_pre_grasp" | "level" | "home") => json!({"type": "boolean"}),
+        (_, "pre_pre_grasp" | "level" | "home" | "track_velocity") => json!({"type": "boolean"}),
         (_, "until") => one_of_strings(&["settled", "contact"]),
         _ => return None,
     })

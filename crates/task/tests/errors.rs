@@ -1198,3 +1198,32 @@ fn gripper_place_retract_is_two_bounded_lengths_or_the_hands_own() {
     let without = step("x").replace("retract = x\n", "");
     assert_eq!(parsed(without), None, "left out: the hand's own");
 }
+
+#[test]
+fn walk_track_velocity_is_a_boolean_off_by_default_and_only_for_straight_walks() {
+    let walk = |kv: &str| {
+        format!(
+            "{HEAD}[[steps]]\nkind = \"walk\"\nvx = 0.5\nduration = 2.0\ntrack_velocity = {kv}\n"
+        )
+    };
+    // HEAD 6 lines (a hold step), the walk from line 7: the key on line 11.
+    let d = err(&walk("1"));
+    check(&d, "steps[1].track_velocity", 11, 18, &["true or false"]);
+    let parsed = |src: &str| match parse_task_str(src, Path::new("tasks/ok.toml"))
+        .expect("parses")
+        .steps
+        .remove(1)
+    {
+        wbhold_task::Step::Walk(w) => w.track_velocity,
+        s => panic!("parsed {s:?}"),
+    };
+    assert!(parsed(&walk("true")));
+    assert!(!parsed(
+        &walk("true").replace("track_velocity = true\n", "")
+    ));
+    // A walk to a place steers itself.
+    let to = format!("{HEAD}[[steps]]\nkind = \"walk\"\nto = [1.0, 0.0]\ntrack_velocity = true\n");
+    let d = err(&to);
+    assert_eq!(d.field, "steps[1].track_velocity", "{d}");
+    assert!(d.message.contains("does not apply"), "{d}");
+}

@@ -1,10 +1,12 @@
 //! `walk` for a time or a distance: the walking policy follows a velocity command; a straight
-//! walk holds the heading it started with (a held object's weight makes the policy curve).
+//! walk holds the heading it started with (a held object's weight makes the policy curve) and,
+//! with `track_velocity`, trims the command so the measured mean velocity is the one asked for.
 use super::Clock;
 use crate::behavior::{Behavior, StartError};
 use crate::failure::{Failure, FailureKind};
 use crate::holds::Holds;
 use crate::stage::Status;
+use wbhold_control::{TRACKER_GAINS, VelocityTracker};
 use wbhold_kin::frames::{wrap_angle, yaw_of_quat};
 use wbhold_robot::Robot;
 use wbhold_task::WalkUntil;
@@ -33,12 +35,18 @@ pub struct Walk {
     /// The heading a straight walk holds (rad), and when the steering was last sent (s).
     heading: f64,
     steered_at: f64,
+    /// The outer velocity loop (`track_velocity`).
+    tracker: Option<VelocityTracker>,
 }
 
 impl Walk {
     /// `expected`: the step's expected duration (the default timeout is twice it plus 5 s).
     pub fn new(expected: f64, walk: wbhold_task::Walk) -> Walk {
+        let limits = walk.policy.command_limits();
         Walk {
+            tracker: walk
+                .track_velocity
+                .then(|| VelocityTracker::new(TRACKER_GAINS, [limits.vx, limits.vy])),
             timeout: walk.timeout.unwrap_or(2.0 * expected + 5.0),
             walk,
             clock: Clock::default(),
@@ -57,6 +65,9 @@ impl Behavior for Walk {
         self.steered_at = robot.time();
         robot.walk(&self.walk)?;
         self.heading = pelvis_yaw(robot);
+        if let Some(t) = &mut self.tracker {
+            t.start(robot.planar_velocity());
+        }
         Ok(())
     }
 
@@ -65,10 +76,19 @@ impl Behavior for Walk {
         let elapsed = self.clock.elapsed(robot);
         let p = robot.sim().xpos(robot.pelvis());
         let walked = (p[0] - self.start_xy[0]).hypot(p[1] - self.start_xy[1]);
-        if w.yaw_rate == 0.0 && robot.time() - self.steered_at >= STEER_PERIOD_S {
+        let period = robot.time() - self.steered_at;
+        if (w.yaw_rate == 0.0 || self.tracker.is_some()) && period >= STEER_PERIOD_S {
             self.steered_at = robot.time();
-            let rate = heading_rate(self.heading, pelvis_yaw(robot));
-            if let Err(e) = robot.set_walk_command(w.policy, w.vx, w.vy, rate) {
+            let rate = if w.yaw_rate == 0.0 {
+                heading_rate(self.heading, pelvis_yaw(robot))
+            } else {
+                w.yaw_rate
+            };
+            let [vx, vy] = match &mut self.tracker {
+                Some(t) => t.command([w.vx, w.vy], robot.planar_velocity(), period),
+                None => [w.vx, w.vy],
+            };
+            if let Err(e) = robot.set_walk_command(w.policy, vx, vy, rate) {
                 return Status::Failed(Failure::new(FailureKind::Steering, e.to_string()));
             }
         }
