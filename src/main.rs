@@ -140,9 +140,20 @@ enum Experiment {
         /// Total loads (kg), split equally between the hands.
         #[arg(long, value_delimiter = ',', default_value = "0,0.5,1.0,1.5,2.0")]
         loads: Vec<f64>,
-        /// Task file giving the scene.
-        #[arg(long, default_value = "tasks/stand.toml")]
+        /// Task file giving the robot and simulation settings (its props and objects are left
+        /// out: the walks are on a bare floor).
+        #[arg(long, default_value = "tasks/walk.toml")]
         task: PathBuf,
+        /// Seconds under the standing controller before the walk starts (0: the paper's
+        /// protocol, the policy from the first tick).
+        #[arg(long, default_value_t = 0.0)]
+        stand: f64,
+        /// The arms' pose: zero (the paper's protocol) or carry (hands turned down).
+        #[arg(long, default_value = "zero")]
+        arms: String,
+        /// Walk open loop only (no closed-loop velocity tracker column).
+        #[arg(long)]
+        open_loop: bool,
         /// Worker threads (default: all cores).
         #[arg(long, value_parser = threads_parser())]
         threads: Option<usize>,
@@ -578,6 +589,9 @@ fn real_main() -> Result<bool> {
                     upper,
                     loads,
                     task,
+                    stand,
+                    arms,
+                    open_loop,
                     threads,
                 },
         } => {
@@ -592,9 +606,22 @@ fn real_main() -> Result<bool> {
             if let Some(bad) = loads.iter().find(|l| !(l.is_finite() && **l >= 0.0)) {
                 bail!("--loads must be numbers >= 0 kg, got {bad}");
             }
+            if !(stand.is_finite() && (0.0..=60.0).contains(&stand)) {
+                bail!("--stand must be a number of seconds in [0, 60], got {stand}");
+            }
+            let arms = wbhold::experiments::velocity::ArmPose::parse(&arms)
+                .with_context(|| format!("unknown --arms `{arms}`; allowed: zero, carry"))?;
             let parsed = wbhold_task::parse_task_file(&task)?;
-            let threads = threads_or_all(threads);
-            wbhold::experiments::velocity::velocity(&parsed, policy, upper, &loads, threads, &out)?;
+            let opts = wbhold::experiments::velocity::VelocityOptions {
+                arms,
+                policy,
+                upper,
+                loads,
+                stand_s: stand,
+                tracked: !open_loop,
+                threads: threads_or_all(threads),
+            };
+            wbhold::experiments::velocity::velocity(&parsed, &opts, &out)?;
             print_report("velocity", &out);
             Ok(true)
         }
