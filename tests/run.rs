@@ -106,6 +106,7 @@ fn run_log_has_every_topic_with_monotonic_timestamps() {
         "/base_velocity",
         "/tracking_error",
         "/wrist_force",
+        "/objects",
     ] {
         let times = topics.get(t).unwrap_or_else(|| panic!("topic {t} missing"));
         assert!(!times.is_empty());
@@ -495,4 +496,72 @@ fn a_task_with_an_unreachable_keypoint_fails_naming_the_step_and_the_reason() {
             .any(|e| e.contains("step 1 (gripper_grasp) failed:") && e.contains("unreachable")),
         "{events:?}"
     );
+}
+
+/// `/objects` and `/wrist_force` of a wrist–torso hold: the box is pressed between the torso and
+/// the left arm (both touch it with real force, inside the friction cone), it barely moves
+/// against the torso, and the press's admittance offset is logged.
+#[test]
+fn a_held_objects_contacts_slip_and_the_press_state_are_logged() {
+    use mcap::MessageStream;
+    let task = common::load_task("wrist_hold.toml");
+    let dir = common::scratch("objects_topic");
+    let mcap = dir.join("run.mcap");
+    let o = RunOptions {
+        task_path: common::task_path("wrist_hold.toml"),
+        mcap: Some(mcap.clone()),
+        seed: None,
+        duration: None,
+        progress: false,
+        stop: Arc::new(AtomicBool::new(false)),
+    };
+    let s = run_task(&task, &o).unwrap();
+    assert!(s.success, "{}", s.render());
+    let hold_end = s.steps.last().unwrap().start_s;
+    let bytes = std::fs::read(&mcap).unwrap();
+    let (mut torso, mut arm, mut samples, mut slip_max, mut offset) = (0.0, 0.0, 0, 0.0f64, None);
+    for m in MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let v: serde_json::Value = match &*m.channel.topic {
+            "/objects" | "/wrist_force" => serde_json::from_slice(&m.data).unwrap(),
+            _ => continue,
+        };
+        // The last step keeps holding: its second half is the steady hold.
+        if v["time"].as_f64().unwrap() < hold_end + 1.5 {
+            continue;
+        }
+        if m.channel.topic == "/wrist_force" {
+            offset = v["left"]["offset"].as_f64();
+            continue;
+        }
+        let b = &v["objects"][0];
+        assert_eq!(b["name"], "box");
+        samples += 1;
+        slip_max = slip_max.max(b["slip_speed"].as_f64().unwrap());
+        for c in b["contacts"].as_array().unwrap() {
+            let body = c["body"].as_str().unwrap();
+            let n = c["normal"].as_f64().unwrap();
+            assert!(c["cone"].as_f64().unwrap() <= 1.0 + 1e-6, "{c}");
+            if body == "torso_link" {
+                torso += n;
+            } else if body.starts_with("left_") {
+                arm += n;
+            }
+        }
+    }
+    assert!(samples >= 100, "{samples} samples of the steady hold");
+    let (torso, arm) = (torso / samples as f64, arm / samples as f64);
+    eprintln!(
+        "mean normal force: torso {torso:.1} N, left arm {arm:.1} N; slip up to {slip_max:.4} m/s"
+    );
+    assert!(
+        torso > 3.0 && arm > 3.0,
+        "torso {torso:.1} N, arm {arm:.1} N"
+    );
+    assert!(
+        slip_max < 0.05,
+        "the box moved {slip_max:.3} m/s against the torso"
+    );
+    let offset = offset.expect("the press's offset is logged");
+    assert!(offset < 0.0, "the arm presses in: offset {offset}");
 }

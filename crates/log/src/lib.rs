@@ -19,7 +19,8 @@
 //! | `/ik_targets` | `foxglove.PosesInFrame` | in `world`: the left and right pinch-site reference poses |
 //! | `/base_velocity` | JSON `wbhold.BaseVelocity` | `{"time", "measured": {vx, vy, yaw_rate}, "command": {...}}` |
 //! | `/tracking_error` | JSON `wbhold.TrackingError` | `{"time", "names", "error", "max_abs", "rms"}` (rad) |
-//! | `/wrist_force` | JSON `wbhold.WristForce` | `{"time", "left": {"force", "target"}, "right": {...}}` (N) |
+//! | `/wrist_force` | JSON `wbhold.WristForce` | `{"time", "left": {"force", "target", "offset"}, "right": {...}}` (N, m) |
+//! | `/objects` | JSON `wbhold.Objects` | per task object: pose and slip velocity in the torso's frame, tilt, contacts per touching body (normal, friction, friction-cone use) |
 //!
 //! A [`Tap`] given to [`McapLogger::create_with_tap`] sees every message the writer thread
 //! writes (topic, time, encoded bytes), e.g. to stream them live.
@@ -43,6 +44,8 @@ pub const DEFAULT_EPOCH_NS: u64 = 1_735_689_600_000_000_000;
 
 /// Most contacts a snapshot carries (more are left out of `/contacts`).
 pub const MAX_CONTACTS: usize = 64;
+/// Most touching bodies logged per object on `/objects` (more are left out).
+pub const MAX_OBJECT_CONTACTS: usize = 16;
 
 /// Capacity of the bounded channel between the simulation thread and the writer thread.
 const CHANNEL_CAPACITY: usize = 64;
@@ -115,6 +118,8 @@ pub struct LogSetup {
     pub touch_sensors: Vec<String>,
     /// Joints whose reference tracking error is logged on `/tracking_error`.
     pub tracked_joints: Vec<String>,
+    /// Task objects logged on `/objects`, in the order of [`Snapshot::objects`].
+    pub objects: Vec<String>,
     pub geoms: Vec<GeomVisual>,
     /// Written as the MCAP metadata record `"wbhold"` (together with `task`).
     pub metadata: Vec<(String, String)>,
@@ -130,6 +135,7 @@ impl Default for LogSetup {
             joints: Vec::new(),
             touch_sensors: Vec::new(),
             tracked_joints: Vec::new(),
+            objects: Vec::new(),
             geoms: Vec::new(),
             metadata: Vec::new(),
             epoch_ns: DEFAULT_EPOCH_NS,
@@ -156,13 +162,47 @@ pub struct Snapshot {
     pub base_command: [f64; 3],
     /// Reference minus measured position (rad), one per [`LogSetup::tracked_joints`].
     pub tracking_error: Vec<f64>,
-    /// Per side (left, right): measured wrist press force and its target (N; NaN: none).
-    pub wrist_force: [[f64; 2]; 2],
+    /// Per side (left, right): measured wrist press force and its target (N; NaN: none), and
+    /// the admittance offset of the pressing frame (m, positive away from the contact; NaN:
+    /// not pressing).
+    pub wrist_force: [[f64; 3]; 2],
+    /// One per [`LogSetup::objects`].
+    pub objects: Vec<ObjectState>,
     /// Contacts with their world-frame force, at most [`MAX_CONTACTS`] (keep the buffer's
     /// capacity: `clear` and `push`, so filling it allocates nothing).
     pub contacts: Vec<ContactForce>,
     /// IK targets (world): left and right pinch-site reference poses; `None`: not known.
     pub ik_targets: [Option<PoseW>; 2],
+}
+
+/// A task object's state as `/objects` logs it.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ObjectState {
+    /// Centre in the torso's frame (m).
+    pub in_torso: [f64; 3],
+    /// Velocity relative to the torso, in its frame (m/s): the change of `in_torso` since the
+    /// previous snapshot over the time between them (0 in the first).
+    pub slip: [f64; 3],
+    /// Angle of the object's z axis from the world vertical (deg).
+    pub tilt_deg: f64,
+    /// The bodies touching it, at most [`MAX_OBJECT_CONTACTS`] (keep the capacity: `clear`
+    /// and `push`).
+    pub contacts: Vec<BodyContact>,
+}
+
+/// The contacts between an object and one body, summed.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BodyContact {
+    /// Index into [`LogSetup::bodies`].
+    pub body: usize,
+    /// Contact points.
+    pub points: u32,
+    /// Sum of the normal forces (N).
+    pub normal: f64,
+    /// Magnitude of the summed friction force (N).
+    pub friction: f64,
+    /// Friction-cone use: the largest |friction| / (μ · normal) over the points (1: sliding).
+    pub cone: f64,
 }
 
 /// One contact point and the force acting there (world frame, N).
@@ -302,6 +342,7 @@ struct Dims {
     joints: usize,
     touch: usize,
     tracked: usize,
+    objects: usize,
 }
 
 impl Dims {
@@ -317,7 +358,13 @@ impl Dims {
             base_velocity: [0.0; 3],
             base_command: [0.0; 3],
             tracking_error: vec![0.0; self.tracked],
-            wrist_force: [[0.0, f64::NAN]; 2],
+            wrist_force: [[0.0, f64::NAN, f64::NAN]; 2],
+            objects: (0..self.objects)
+                .map(|_| ObjectState {
+                    contacts: Vec::with_capacity(MAX_OBJECT_CONTACTS),
+                    ..Default::default()
+                })
+                .collect(),
             contacts: Vec::with_capacity(MAX_CONTACTS),
             ik_targets: [None; 2],
         }
@@ -332,6 +379,13 @@ impl Dims {
         snap.joint_torque.resize(self.joints, 0.0);
         snap.touch.resize(self.touch, 0.0);
         snap.tracking_error.resize(self.tracked, 0.0);
+        snap.objects.resize_with(self.objects, || ObjectState {
+            contacts: Vec::with_capacity(MAX_OBJECT_CONTACTS),
+            ..Default::default()
+        });
+        for o in &mut snap.objects {
+            o.contacts.clear();
+        }
         snap.contacts.clear();
         snap.ik_targets = [None; 2];
     }
@@ -344,7 +398,18 @@ impl Dims {
                 got: snap.contacts.len(),
             });
         }
-        let fields: [(&'static str, usize, usize); 7] = [
+        if let Some(o) = snap
+            .objects
+            .iter()
+            .find(|o| o.contacts.len() > MAX_OBJECT_CONTACTS)
+        {
+            return Err(LogError::SnapshotShape {
+                field: "objects[].contacts (at most)",
+                expected: MAX_OBJECT_CONTACTS,
+                got: o.contacts.len(),
+            });
+        }
+        let fields: [(&'static str, usize, usize); 8] = [
             ("body_pos", self.bodies, snap.body_pos.len()),
             ("body_quat", self.bodies, snap.body_quat.len()),
             ("joint_pos", self.joints, snap.joint_pos.len()),
@@ -352,6 +417,7 @@ impl Dims {
             ("joint_torque", self.joints, snap.joint_torque.len()),
             ("touch", self.touch, snap.touch.len()),
             ("tracking_error", self.tracked, snap.tracking_error.len()),
+            ("objects", self.objects, snap.objects.len()),
         ];
         for (field, expected, got) in fields {
             if expected != got {
@@ -410,6 +476,7 @@ impl McapLogger {
             joints: setup.joints.len(),
             touch: setup.touch_sensors.len(),
             tracked: setup.tracked_joints.len(),
+            objects: setup.objects.len(),
         };
         let state = writer::WriterState::open(path, setup, tap)?;
         let (tx, rx) = mpsc::sync_channel::<Msg>(CHANNEL_CAPACITY);

@@ -71,15 +71,37 @@ const WRIST_FORCE_SCHEMA: &str = r##"{
   },
   "$defs": {"side": {"type": "object", "properties": {
     "force": {"type": ["number", "null"], "description": "[N]"},
-    "target": {"type": ["number", "null"], "description": "[N]"}}}},
+    "target": {"type": ["number", "null"], "description": "[N]"},
+    "offset": {"type": ["number", "null"], "description": "admittance offset of the pressing frame, positive away from the contact (null when not pressing) [m]"}}}},
   "required": ["time", "left", "right"]
+}"##;
+const OBJECTS_SCHEMA: &str = r##"{
+  "title": "wbhold.Objects",
+  "description": "Per task object: where it is and how it moves relative to the torso, and what touches it",
+  "type": "object",
+  "properties": {
+    "time": {"type": "number", "description": "simulation time [s]"},
+    "objects": {"type": "array", "items": {"type": "object", "properties": {
+      "name": {"type": "string"},
+      "in_torso": {"type": "array", "items": {"type": "number"}, "description": "centre in the torso_link frame [m]"},
+      "slip": {"type": "array", "items": {"type": "number"}, "description": "velocity relative to the torso, torso frame, from consecutive snapshots [m/s]"},
+      "slip_speed": {"type": "number", "description": "|slip| [m/s]"},
+      "tilt_deg": {"type": "number", "description": "object z axis from the world vertical [deg]"},
+      "contacts": {"type": "array", "items": {"type": "object", "properties": {
+        "body": {"type": "string", "description": "the touching body"},
+        "points": {"type": "integer"},
+        "normal": {"type": "number", "description": "summed normal force [N]"},
+        "friction": {"type": "number", "description": "magnitude of the summed friction force [N]"},
+        "cone": {"type": "number", "description": "largest |friction| / (mu * normal) over the points; 1 = sliding"}}}}}}}
+  },
+  "required": ["time", "objects"]
 }"##;
 const BUF_WRITER_CAPACITY: usize = 256 * 1024;
 /// Arrow length per newton of contact force on `/contacts` (m/N), and the longest arrow (m).
 const ARROW_M_PER_N: f64 = 0.002;
 const ARROW_MAX_M: f64 = 0.6;
 /// Number of [`Topic`]s.
-const TOPICS: usize = 10;
+const TOPICS: usize = 11;
 
 #[derive(Debug, Clone, Copy)]
 enum Topic {
@@ -93,6 +115,7 @@ enum Topic {
     BaseVelocity = 7,
     TrackingError = 8,
     WristForce = 9,
+    Objects = 10,
 }
 
 pub(crate) struct WriterState {
@@ -110,6 +133,9 @@ pub(crate) struct WriterState {
     ik_targets: PosesInFrame,
     /// JSON array of the tracked joint names, escaped once.
     tracked_names_json: String,
+    /// Each logged object's name and each body's (frame) name, JSON-escaped once.
+    object_names_json: Vec<String>,
+    body_names_json: Vec<String>,
     /// Added to every time (s): see `McapLogger::set_time_offset`.
     time_offset: f64,
     tap: Option<Box<dyn Tap>>,
@@ -179,6 +205,17 @@ fn push_json_number(out: &mut String, v: f64) {
     }
 }
 
+fn push_json_array(out: &mut String, v: &[f64]) {
+    out.push('[');
+    for (i, x) in v.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        push_json_number(out, *x);
+    }
+    out.push(']');
+}
+
 /// The rotation taking +x to the unit vector `d` (foxglove arrows point along +x).
 fn x_axis_to(d: [f64; 3]) -> Quaternion {
     // Half-way quaternion: (1 + x·d, x × d), normalised; opposite vectors turn about z.
@@ -220,6 +257,19 @@ impl WriterState {
         let frames = scene::frame_names(&setup.bodies);
         let scene = scene::build_scene(&setup.geoms, &frames)?;
         let joint_names = scene::unique_names(&setup.joints, "joint");
+        let escape = |names: &[String], what: &'static str| -> Result<Vec<String>, LogError> {
+            names
+                .iter()
+                .map(|n| {
+                    serde_json::to_string(n).map_err(|e| LogError::Encode {
+                        what,
+                        message: e.to_string(),
+                    })
+                })
+                .collect()
+        };
+        let object_names_json = escape(&setup.objects, "object names")?;
+        let body_names_json = escape(&frames, "body names")?;
         let touch_names = scene::unique_names(&setup.touch_sensors, "touch");
         let touch_names_json =
             serde_json::to_string(&touch_names).map_err(|e| LogError::Encode {
@@ -289,6 +339,7 @@ impl WriterState {
                 "wbhold.WristForce",
                 WRIST_FORCE_SCHEMA,
             ),
+            (Topic::Objects, "/objects", "wbhold.Objects", OBJECTS_SCHEMA),
         ];
         for (topic, name, schema_name, schema) in json_schemas {
             described.push((
@@ -374,6 +425,8 @@ impl WriterState {
                 poses: Vec::new(),
             },
             tracked_names_json,
+            object_names_json,
+            body_names_json,
             time_offset: 0.0,
             tap,
             scene: Some(scene),
@@ -515,7 +568,8 @@ impl WriterState {
         Ok(())
     }
 
-    /// `/contacts`, `/ik_targets`, `/base_velocity`, `/tracking_error`, `/wrist_force`.
+    /// `/contacts`, `/ik_targets`, `/base_velocity`, `/tracking_error`, `/wrist_force`,
+    /// `/objects`.
     fn write_extras(&mut self, snap: &Snapshot, ns: u64) -> Result<(), LogError> {
         let ts = Some(timestamp(ns));
         if let Some(entity) = self.contacts.entities.first_mut() {
@@ -622,7 +676,7 @@ impl WriterState {
         self.json.clear();
         self.json.push_str("{\"time\":");
         push_json_number(&mut self.json, snap.time);
-        for (key, [force, target]) in [
+        for (key, [force, target, offset]) in [
             ("left", snap.wrist_force[0]),
             ("right", snap.wrist_force[1]),
         ] {
@@ -630,10 +684,59 @@ impl WriterState {
             push_json_number(&mut self.json, force);
             self.json.push_str(",\"target\":");
             push_json_number(&mut self.json, target);
+            self.json.push_str(",\"offset\":");
+            push_json_number(&mut self.json, offset);
             self.json.push('}');
         }
         self.json.push('}');
-        self.write_json(Topic::WristForce, ns)
+        self.write_json(Topic::WristForce, ns)?;
+        self.write_objects(snap, ns)
+    }
+
+    /// `/objects`: per object its pose and slip relative to the torso and its contacts.
+    fn write_objects(&mut self, snap: &Snapshot, ns: u64) -> Result<(), LogError> {
+        self.json.clear();
+        self.json.push_str("{\"time\":");
+        push_json_number(&mut self.json, snap.time);
+        self.json.push_str(",\"objects\":[");
+        for (i, (o, name)) in snap.objects.iter().zip(&self.object_names_json).enumerate() {
+            if i > 0 {
+                self.json.push(',');
+            }
+            let _ = write!(self.json, "{{\"name\":{name},\"in_torso\":");
+            push_json_array(&mut self.json, &o.in_torso);
+            self.json.push_str(",\"slip\":");
+            push_json_array(&mut self.json, &o.slip);
+            self.json.push_str(",\"slip_speed\":");
+            let [a, b, c] = o.slip;
+            push_json_number(&mut self.json, (a * a + b * b + c * c).sqrt());
+            self.json.push_str(",\"tilt_deg\":");
+            push_json_number(&mut self.json, o.tilt_deg);
+            self.json.push_str(",\"contacts\":[");
+            for (k, c) in o.contacts.iter().enumerate() {
+                if k > 0 {
+                    self.json.push(',');
+                }
+                let body = self
+                    .body_names_json
+                    .get(c.body)
+                    .map_or("null", |s| s.as_str());
+                let _ = write!(
+                    self.json,
+                    "{{\"body\":{body},\"points\":{},\"normal\":",
+                    c.points
+                );
+                push_json_number(&mut self.json, c.normal);
+                self.json.push_str(",\"friction\":");
+                push_json_number(&mut self.json, c.friction);
+                self.json.push_str(",\"cone\":");
+                push_json_number(&mut self.json, c.cone);
+                self.json.push('}');
+            }
+            self.json.push_str("]}");
+        }
+        self.json.push_str("]}");
+        self.write_json(Topic::Objects, ns)
     }
 
     fn write_json(&mut self, topic: Topic, ns: u64) -> Result<(), LogError> {

@@ -75,6 +75,7 @@ fn full_run_round_trips() {
             "/base_velocity" => ("json", "wbhold.BaseVelocity"),
             "/tracking_error" => ("json", "wbhold.TrackingError"),
             "/wrist_force" => ("json", "wbhold.WristForce"),
+            "/objects" => ("json", "wbhold.Objects"),
             other => panic!("unexpected topic {other}"),
         };
         assert_eq!(ch.message_encoding, enc, "{}", ch.topic);
@@ -529,7 +530,19 @@ fn tap_sees_every_message_and_the_new_topics_carry_the_snapshot() {
         snap.base_velocity = [0.4, -0.1, 0.2];
         snap.base_command = [0.5, 0.0, 0.0];
         snap.tracking_error = vec![0.03, -0.04];
-        snap.wrist_force = [[4.5, 5.0], [0.25, f64::NAN]];
+        snap.wrist_force = [[4.5, 5.0, -0.02], [0.25, f64::NAN, f64::NAN]];
+        let o = &mut snap.objects[0];
+        o.contacts.clear();
+        o.in_torso = [0.1, 0.05, 0.04];
+        o.slip = [0.0, 0.003, -0.004];
+        o.tilt_deg = 7.5;
+        o.contacts.push(wbhold_log::BodyContact {
+            body: 1,
+            points: 2,
+            normal: 12.0,
+            friction: 3.0,
+            cone: 0.25,
+        });
         snap.contacts.push(wbhold_log::ContactForce {
             pos: [0.1, 0.2, 0.0],
             force: [0.0, 0.0, 100.0],
@@ -581,6 +594,24 @@ fn tap_sees_every_message_and_the_new_topics_carry_the_snapshot() {
     let wf = j("/wrist_force", 3);
     assert_eq!(wf["left"]["target"], 5.0);
     assert!(wf["right"]["target"].is_null(), "NaN target is null");
+    assert_eq!(wf["left"]["offset"], -0.02);
+    let mut ob = j("/objects", 3);
+    let speed = ob["objects"][0]["slip_speed"].take();
+    assert!((speed.as_f64().expect("slip_speed") - 0.005).abs() < 1e-12);
+    ob["objects"][0]
+        .as_object_mut()
+        .expect("an object")
+        .remove("slip_speed");
+    assert_eq!(
+        ob["objects"],
+        serde_json::json!([{
+            "name": "box",
+            "in_torso": [0.1, 0.05, 0.04],
+            "slip": [0.0, 0.003, -0.004],
+            "tilt_deg": 7.5,
+            "contacts": [{"body": "pelvis", "points": 2, "normal": 12.0, "friction": 3.0, "cone": 0.25}]
+        }])
+    );
 
     let contacts = SceneUpdate::decode(&msgs["/contacts"][3].2[..]).expect("contacts");
     let arrows = &contacts.entities[0].arrows;

@@ -120,6 +120,7 @@ fn log_setup(robot: &Robot, task: &str, seed: u64) -> LogSetup {
         bodies,
         joints: sim.scalar_joint_names(),
         touch_sensors: touch_sensor_names(sim),
+        objects: robot.objects().iter().map(|o| o.name.clone()).collect(),
         tracked_joints: robot
             .upper()
             .group
@@ -153,6 +154,13 @@ struct LogIndex {
     tracked_qpos: Vec<usize>,
     /// First dof of the floating base.
     base_dof: usize,
+    /// The torso body (the frame of `/objects`).
+    torso: usize,
+    /// Each logged object's body, its centre in the torso frame at the last snapshot and when.
+    objects: Vec<usize>,
+    last: Vec<([f64; 3], f64)>,
+    /// Summed friction vectors per object and touching body (world frame), per snapshot.
+    friction: Vec<[[f64; 3]; wbhold_log::MAX_OBJECT_CONTACTS]>,
 }
 
 impl LogIndex {
@@ -180,10 +188,84 @@ impl LogIndex {
             touch_adr,
             tracked_qpos,
             base_dof: sim.joint("floating_base_joint")?.dof,
+            torso: sim.body_id("torso_link")?,
+            objects: setup
+                .objects
+                .iter()
+                .map(|o| sim.body_id(o))
+                .collect::<Result<_, _>>()?,
+            last: vec![([0.0; 3], f64::NAN); setup.objects.len()],
+            friction: vec![[[0.0; 3]; wbhold_log::MAX_OBJECT_CONTACTS]; setup.objects.len()],
         })
     }
 
-    fn fill(&self, view: &mut Observed<'_>, snap: &mut wbhold_log::Snapshot) {
+    /// `/objects`: each object's centre and slip in the torso frame, its tilt, and its contacts
+    /// summed per touching body.
+    fn fill_objects(&mut self, sim: &Sim, snap: &mut wbhold_log::Snapshot) {
+        let t = sim.time();
+        let p0 = sim.xpos(self.torso);
+        let r = wbhold_kin::mat_from_quat(sim.xquat(self.torso));
+        for (k, o) in snap.objects.iter_mut().enumerate() {
+            let body = self.objects[k];
+            let p = sim.xpos(body);
+            let d = [p[0] - p0[0], p[1] - p0[1], p[2] - p0[2]];
+            // Rᵀ d: the torso frame's axes are R's columns.
+            let local: [f64; 3] =
+                std::array::from_fn(|c| r[c] * d[0] + r[3 + c] * d[1] + r[6 + c] * d[2]);
+            let (before, at) = self.last[k];
+            let dt = t - at;
+            o.slip = if dt > 0.0 {
+                std::array::from_fn(|c| (local[c] - before[c]) / dt)
+            } else {
+                [0.0; 3]
+            };
+            o.in_torso = local;
+            self.last[k] = (local, t);
+            let zz = wbhold_kin::mat_from_quat(sim.xquat(body))[8];
+            o.tilt_deg = zz.clamp(-1.0, 1.0).acos().to_degrees();
+            o.contacts.clear();
+            self.friction[k] = [[0.0; 3]; wbhold_log::MAX_OBJECT_CONTACTS];
+        }
+        let (objects, friction) = (&self.objects, &mut self.friction);
+        sim.for_each_contact_detail(|c| {
+            let bodies = [sim.geom_body(c.geoms[0]), sim.geom_body(c.geoms[1])];
+            for (k, &body) in objects.iter().enumerate() {
+                let other = match bodies {
+                    [a, b] if a == body && b != body => b,
+                    [a, b] if b == body && a != body => a,
+                    _ => continue,
+                };
+                let list = &mut snap.objects[k].contacts;
+                let i = match list.iter().position(|e| e.body == other) {
+                    Some(i) => i,
+                    None if list.len() < wbhold_log::MAX_OBJECT_CONTACTS => {
+                        list.push(wbhold_log::BodyContact {
+                            body: other,
+                            ..Default::default()
+                        });
+                        list.len() - 1
+                    }
+                    None => continue,
+                };
+                let e = &mut list[i];
+                let n = c.normal_force.max(0.0);
+                let tf = c.tangential;
+                e.points += 1;
+                e.normal += n;
+                for (a, b) in friction[k][i].iter_mut().zip(tf) {
+                    *a += b;
+                }
+                let f = friction[k][i];
+                e.friction = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+                if n > 1e-9 && c.mu > 0.0 {
+                    let ratio = (tf[0] * tf[0] + tf[1] * tf[1] + tf[2] * tf[2]).sqrt() / (c.mu * n);
+                    e.cone = e.cone.max(ratio);
+                }
+            }
+        });
+    }
+
+    fn fill(&mut self, view: &mut Observed<'_>, snap: &mut wbhold_log::Snapshot) {
         let robot = view.robot();
         let sim = robot.sim();
         snap.time = sim.time();
@@ -218,11 +300,13 @@ impl LogIndex {
         }
         for (side, wf) in Side::BOTH.iter().zip(snap.wrist_force.iter_mut()) {
             let arm = robot.arm(*side);
+            let offset = arm.press_offset().unwrap_or(f64::NAN);
             *wf = match arm.press_target() {
-                Some(target) => [arm.press_force_filtered(), target],
-                None => [robot.zone_force(*side, ArmFrame::Wrist), f64::NAN],
+                Some(target) => [arm.press_force_filtered(), target, offset],
+                None => [robot.zone_force(*side, ArmFrame::Wrist), f64::NAN, offset],
             };
         }
+        self.fill_objects(sim, snap);
         snap.contacts.clear();
         sim.for_each_contact_force(|pos, force| {
             if snap.contacts.len() < wbhold_log::MAX_CONTACTS {

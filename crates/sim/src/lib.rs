@@ -23,7 +23,7 @@ pub use error::SimError;
 pub use kinematics::Kinematics;
 pub use messages::take_warnings;
 pub use model::{GeomInfo, GeomKind, JointRef, Model, SensorRef};
-pub use sim::{ContactInfo, MUJOCO_VERSION, Sim, check_mujoco_version};
+pub use sim::{ContactDetail, ContactInfo, MUJOCO_VERSION, Sim, check_mujoco_version};
 
 /// Composes and compiles a scene, ready to step.
 pub fn build(assets: &Assets, desc: &SceneDesc) -> Result<Sim, SimError> {

@@ -38,6 +38,22 @@ pub struct ContactInfo {
     pub normal_force: f64,
 }
 
+/// One contact as [`Sim::for_each_contact_detail`] reports it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactDetail {
+    pub geoms: [usize; 2],
+    /// World position (m).
+    pub pos: [f64; 3],
+    /// Unit normal, from the first geom toward the second (world frame).
+    pub normal: [f64; 3],
+    /// Normal force (N, ≥ 0 while pressing).
+    pub normal_force: f64,
+    /// The tangential (friction) force on the second geom, world frame (N).
+    pub tangential: [f64; 3],
+    /// The contact's sliding friction coefficient.
+    pub mu: f64,
+}
+
 /// The simulation.
 pub struct Sim {
     model: Model,
@@ -203,6 +219,25 @@ impl Sim {
             let w: [f64; 3] =
                 std::array::from_fn(|k| l[0] * r[k] + l[1] * r[3 + k] + l[2] * r[6 + k]);
             f(c.pos, w);
+        }
+    }
+
+    /// Calls `f` for every current contact with its forces split into normal and tangential
+    /// parts and its friction coefficient. Allocation-free (for logging).
+    pub fn for_each_contact_detail(&self, mut f: impl FnMut(&ContactDetail)) {
+        for (i, c) in self.data.contact().iter().enumerate() {
+            let Ok(l) = self.data.try_contact_force(i) else {
+                continue;
+            };
+            let r = &c.frame;
+            f(&ContactDetail {
+                geoms: [c.geom1.max(0) as usize, c.geom2.max(0) as usize],
+                pos: c.pos,
+                normal: [r[0], r[1], r[2]],
+                normal_force: l[0],
+                tangential: std::array::from_fn(|k| l[1] * r[3 + k] + l[2] * r[6 + k]),
+                mu: c.friction[0],
+            });
         }
     }
 

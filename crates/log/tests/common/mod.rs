@@ -9,7 +9,7 @@ use wbhold_log::{Event, GeomShape, GeomVisual, Level, LogSetup, McapLogger, Snap
 pub const DT: f64 = 0.002;
 pub const T0: f64 = 0.001;
 
-pub const TOPICS: [&str; 10] = [
+pub const TOPICS: [&str; 11] = [
     "/tf",
     "/scene",
     "/joint_states",
@@ -20,9 +20,10 @@ pub const TOPICS: [&str; 10] = [
     "/base_velocity",
     "/tracking_error",
     "/wrist_force",
+    "/objects",
 ];
 /// Messages written per snapshot (every topic but /scene and /events).
-pub const PER_SNAPSHOT: usize = 8;
+pub const PER_SNAPSHOT: usize = 9;
 
 /// A fresh path under the cargo target tmpdir (removed first if it exists).
 pub fn tmp_path(name: &str) -> PathBuf {
@@ -108,6 +109,7 @@ pub fn setup() -> LogSetup {
             ("seed".into(), "7".into()),
             ("policy".into(), "none".into()),
         ],
+        objects: vec!["box".into()],
         ..LogSetup::default()
     }
 }
@@ -139,6 +141,20 @@ pub fn fill(snap: &mut Snapshot, k: usize) {
     }
     for (s, f) in snap.touch.iter_mut().enumerate() {
         *f = if k % 2 == s { 100.0 + kf } else { 0.0 };
+    }
+    for o in &mut snap.objects {
+        o.in_torso = [0.1, 0.0, 0.01 * kf];
+        o.slip = [0.0, 0.0, 0.01];
+        o.contacts.clear();
+        for body in 1..(1 + k % 3) {
+            o.contacts.push(wbhold_log::BodyContact {
+                body,
+                points: 1,
+                normal: kf,
+                friction: 0.5 * kf,
+                cone: 0.5,
+            });
+        }
     }
 }
 
