@@ -6,6 +6,17 @@
 //! small K the force settles near the command (exactly at it for K = 0).
 //! Integrated semi-implicitly (velocity first) at the control rate; the offset is clamped to a
 //! range so a lost contact cannot drive the point away without bound.
+//!
+//! The measured force is low-passed over [`INPUT_FILTER_S`] before it enters F_ext. Fed raw, a
+//! press alternated every 1 ms tick: the admittance's acceleration goes into the upper body's
+//! feedforward (M(q)·q̈ of the reference), so a contact force spike became a torque that
+//! released the contact on the next tick and pressed it again on the one after (a box between
+//! wrist and torso read 40 N and 1 N on alternate ticks, the shoulder pitch torque +9/−15 N·m),
+//! and a held box rattled loose. Five milliseconds cut that two-tick alternation about tenfold
+//! and leave the press's response (tens of ms) as it was.
+
+/// Time constant of the low-pass on the measured force (s).
+pub const INPUT_FILTER_S: f64 = 0.005;
 
 /// Parameters of the admittance (per contact normal).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,13 +45,16 @@ impl Default for AdmittanceParams {
     }
 }
 
-/// The admittance state: offset x, velocity ẋ, acceleration ẍ along the normal.
+/// The admittance state: offset x, velocity ẋ, acceleration ẍ along the normal, and the
+/// low-passed measured force.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Admittance {
     pub params: AdmittanceParams,
     pub x: f64,
     pub v: f64,
     pub a: f64,
+    /// The measured force low-passed over [`INPUT_FILTER_S`] (N).
+    pub force: f64,
 }
 
 impl Admittance {
@@ -50,13 +64,15 @@ impl Admittance {
             x: 0.0,
             v: 0.0,
             a: 0.0,
+            force: 0.0,
         }
     }
 
     /// One step of `dt` seconds with the measured contact force `measured` (N, ≥ 0).
     pub fn update(&mut self, measured: f64, dt: f64) -> f64 {
         let p = &self.params;
-        let f_ext = measured - p.force;
+        self.force += (dt / INPUT_FILTER_S).min(1.0) * (measured - self.force);
+        let f_ext = self.force - p.force;
         self.a = (f_ext - p.b * self.v - p.k * self.x) / p.m;
         self.v += self.a * dt;
         let x = self.x + self.v * dt;
@@ -73,6 +89,7 @@ impl Admittance {
         self.x = 0.0;
         self.v = 0.0;
         self.a = 0.0;
+        self.force = 0.0;
     }
 }
 
@@ -118,6 +135,31 @@ mod tests {
         let (f, x) = settle(3000.0, p, 1.0, 10.0);
         assert_eq!(f, 0.0);
         assert_eq!(x, p.range[0]);
+    }
+
+    #[test]
+    fn a_force_alternating_every_tick_barely_moves_the_acceleration() {
+        // 40 N and 0 N on alternate ticks around a 20 N mean: the acceleration follows the
+        // mean, its tick-to-tick swing is a small part of the raw 40 N / M.
+        let p = AdmittanceParams {
+            force: 20.0,
+            ..AdmittanceParams::default()
+        };
+        let mut a = Admittance::new(p);
+        let mut last = 0.0;
+        let mut swing = 0.0f64;
+        for k in 0..400 {
+            a.update(if k % 2 == 0 { 40.0 } else { 0.0 }, 0.001);
+            if k > 200 {
+                swing = swing.max((a.a - last).abs());
+            }
+            last = a.a;
+        }
+        assert!(
+            swing < 0.15 * 40.0 / p.m,
+            "tick-to-tick swing {swing:.2} m/s²"
+        );
+        assert!((a.force - 20.0).abs() < 4.0, "filtered {:.2} N", a.force);
     }
 
     #[test]
