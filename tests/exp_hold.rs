@@ -99,9 +99,16 @@ fn the_force_strategy_regulates_the_wrist_force_near_its_command_while_walking()
         .iter()
         .find(|t| t.strategy == "force")
         .expect("force trial");
-    // tasks/hold_walk.toml: 20 N commanded with K = 200 N/m, so the press settles at the
-    // admittance's equilibrium F + K·x below it (≈ 11 N); it must stay pressing while walking.
-    let commanded = 20.0;
+    // tasks/hold_walk.toml's command with K = 200 N/m: the press settles at the admittance's
+    // equilibrium F + K·x below it (35 N commanded: ≈ 26 N); it must stay pressing while walking.
+    let commanded = common::load_task("hold_walk.toml")
+        .steps
+        .iter()
+        .find_map(|s| match s {
+            wbhold_task::Step::WristTorsoHold(h) => Some(h.force),
+            _ => None,
+        })
+        .expect("a wrist_torso_hold step");
     let mean = t.walk_force_mean_n.expect("walked");
     assert!(
         (0.4 * commanded..=1.1 * commanded).contains(&mean),

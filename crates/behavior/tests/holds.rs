@@ -30,18 +30,25 @@ fn wrist_torso_hold_admittance_settles_at_five_newtons_on_a_static_contact() {
     .unwrap();
     let mut hold = StageMachine::new(stages);
     assert_eq!(common::drive(&mut world, &mut hold, 15.0), Status::Done);
-    // Keep holding: the wrist's contact force over 2 s, after 1 s to settle.
+    // Keep holding: the wrist's contact force over 2 s, after 6 s to settle (the press creeps
+    // to its equilibrium at B / (K + the arm's contact stiffness), seconds here).
     let (mut sum, mut n) = (0.0, 0);
-    for i in 0..3000 {
+    for i in 0..8000 {
         world.tick().unwrap();
-        if i >= 1000 {
+        if i >= 6000 {
             sum += world.zone_force(Side::Left, ArmFrame::Wrist);
             n += 1;
         }
     }
     let mean = sum / n as f64;
-    eprintln!("mean wrist force {mean:.2} N");
+    let arm = world.arm(Side::Left);
+    let settle = arm.press_equilibrium().expect("pressing");
+    eprintln!("mean wrist force {mean:.2} N; the admittance's equilibrium F + K·x {settle:.2} N");
     assert!((mean - 5.0).abs() <= 1.0, "mean wrist force {mean:.2} N");
+    assert!(
+        (mean - settle).abs() <= 0.3,
+        "mean {mean:.2} N, equilibrium {settle:.2} N"
+    );
     let body = world.objects()[0].body;
     check_body_hold(&world, Side::Left, body, ArmFrame::Wrist).expect("still held");
     // Pressed against the torso, not pushed off its stand.

@@ -15,7 +15,7 @@
 //! and a held box rattled loose. Five milliseconds cut that two-tick alternation about tenfold
 //! and leave the press's response (tens of ms) as it was.
 
-/// Time constant of the low-pass on the measured force (s).
+/// Default time constant of the low-pass on the measured force (s).
 pub const INPUT_FILTER_S: f64 = 0.005;
 
 /// Parameters of the admittance (per contact normal).
@@ -31,6 +31,8 @@ pub struct AdmittanceParams {
     pub force: f64,
     /// Offset range [min, max] (m); min < 0 is how far the point may push in.
     pub range: [f64; 2],
+    /// Time constant of the low-pass on the measured force (s; 0: the raw force).
+    pub input_filter_s: f64,
 }
 
 impl Default for AdmittanceParams {
@@ -41,6 +43,7 @@ impl Default for AdmittanceParams {
             k: 20.0,
             force: 5.0,
             range: [-0.06, 0.03],
+            input_filter_s: INPUT_FILTER_S,
         }
     }
 }
@@ -71,7 +74,12 @@ impl Admittance {
     /// One step of `dt` seconds with the measured contact force `measured` (N, ≥ 0).
     pub fn update(&mut self, measured: f64, dt: f64) -> f64 {
         let p = &self.params;
-        self.force += (dt / INPUT_FILTER_S).min(1.0) * (measured - self.force);
+        let blend = if p.input_filter_s > 0.0 {
+            (dt / p.input_filter_s).min(1.0)
+        } else {
+            1.0
+        };
+        self.force += blend * (measured - self.force);
         let f_ext = self.force - p.force;
         self.a = (f_ext - p.b * self.v - p.k * self.x) / p.m;
         self.v += self.a * dt;
@@ -145,21 +153,30 @@ mod tests {
             force: 20.0,
             ..AdmittanceParams::default()
         };
-        let mut a = Admittance::new(p);
-        let mut last = 0.0;
-        let mut swing = 0.0f64;
-        for k in 0..400 {
-            a.update(if k % 2 == 0 { 40.0 } else { 0.0 }, 0.001);
-            if k > 200 {
-                swing = swing.max((a.a - last).abs());
+        let swing = |p: AdmittanceParams| {
+            let mut a = Admittance::new(p);
+            let (mut last, mut swing) = (0.0, 0.0f64);
+            for k in 0..400 {
+                a.update(if k % 2 == 0 { 40.0 } else { 0.0 }, 0.001);
+                if k > 200 {
+                    swing = swing.max((a.a - last).abs());
+                }
+                last = a.a;
             }
-            last = a.a;
-        }
+            (swing, a.force)
+        };
+        let (filtered, mean) = swing(p);
         assert!(
-            swing < 0.15 * 40.0 / p.m,
-            "tick-to-tick swing {swing:.2} m/s²"
+            filtered < 0.15 * 40.0 / p.m,
+            "tick-to-tick swing {filtered:.2} m/s²"
         );
-        assert!((a.force - 20.0).abs() < 4.0, "filtered {:.2} N", a.force);
+        assert!((mean - 20.0).abs() < 4.0, "filtered {mean:.2} N");
+        // Raw (no filter), the acceleration swings by the whole 40 N / M every tick.
+        let (raw, _) = swing(AdmittanceParams {
+            input_filter_s: 0.0,
+            ..p
+        });
+        assert!(raw > 0.9 * 40.0 / p.m, "raw swing {raw:.2} m/s²");
     }
 
     #[test]
