@@ -147,6 +147,13 @@ impl UnderArmParams {
                 m: UnderArmHold::DEFAULT_ADMITTANCE[0],
                 b: UnderArmHold::DEFAULT_ADMITTANCE[1],
                 k: UnderArmHold::DEFAULT_ADMITTANCE[2],
+                // The upper arm's press reads the raw touch force. It alternates tick by tick
+                // too (a 1 kHz log of tasks/under_arm_walk.toml: the box's normal forces change
+                // by a median 300 N from one tick to the next), but with the 5 ms filter the
+                // force strategy's box dropped after 21-29 m in Table IV's trials (250 and
+                // 500 g), against 50+ m on all 12 raw: the cradle's squeeze was tuned on the
+                // alternating press and needs tuning again before it can use the filter.
+                input_filter_s: 0.0,
                 ..AdmittanceParams::default()
             },
             squeeze: UnderArmHold::DEFAULT_SQUEEZE,
