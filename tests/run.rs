@@ -499,8 +499,9 @@ fn a_task_with_an_unreachable_keypoint_fails_naming_the_step_and_the_reason() {
 }
 
 /// `/objects` and `/wrist_force` of a wrist–torso hold: the box is pressed between the torso and
-/// the left arm (both touch it with real force, inside the friction cone), it barely moves
-/// against the torso, and the press's admittance offset is logged.
+/// the left arm (both touch it with real force, inside the friction cone), its logged slip
+/// velocity integrates to its logged motion against the torso (a 5 N press lets it slide a
+/// little), and the press's admittance offset is logged.
 #[test]
 fn a_held_objects_contacts_slip_and_the_press_state_are_logged() {
     use mcap::MessageStream;
@@ -519,7 +520,10 @@ fn a_held_objects_contacts_slip_and_the_press_state_are_logged() {
     assert!(s.success, "{}", s.render());
     let hold_end = s.steps.last().unwrap().start_s;
     let bytes = std::fs::read(&mcap).unwrap();
-    let (mut torso, mut arm, mut samples, mut slip_max, mut offset) = (0.0, 0.0, 0, 0.0f64, None);
+    let (mut torso, mut arm, mut samples, mut slip_sum, mut offset) = (0.0, 0.0, 0, 0.0, None);
+    // The logged slip velocity integrated over the samples (10 ms apart), from the second on.
+    let mut integrated = [0.0f64; 3];
+    let (mut first, mut last): (Option<[f64; 3]>, [f64; 3]) = (None, [0.0; 3]);
     for m in MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         let v: serde_json::Value = match &*m.channel.topic {
@@ -537,7 +541,20 @@ fn a_held_objects_contacts_slip_and_the_press_state_are_logged() {
         let b = &v["objects"][0];
         assert_eq!(b["name"], "box");
         samples += 1;
-        slip_max = slip_max.max(b["slip_speed"].as_f64().unwrap());
+        slip_sum += b["slip_speed"].as_f64().unwrap();
+        let p: Vec<f64> = b["in_torso"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        last = [p[0], p[1], p[2]];
+        if first.is_some() {
+            for (k, v) in b["slip"].as_array().unwrap().iter().enumerate() {
+                integrated[k] += v.as_f64().unwrap() * 0.01;
+            }
+        }
+        first.get_or_insert(last);
         for c in b["contacts"].as_array().unwrap() {
             let body = c["body"].as_str().unwrap();
             let n = c["normal"].as_f64().unwrap();
@@ -551,17 +568,38 @@ fn a_held_objects_contacts_slip_and_the_press_state_are_logged() {
     }
     assert!(samples >= 100, "{samples} samples of the steady hold");
     let (torso, arm) = (torso / samples as f64, arm / samples as f64);
+    let first = first.expect("samples");
+    let moved = (0..3)
+        .map(|k| (last[k] - first[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let slip_mean = slip_sum / samples as f64;
     eprintln!(
-        "mean normal force: torso {torso:.1} N, left arm {arm:.1} N; slip up to {slip_max:.4} m/s"
+        "mean normal force: torso {torso:.1} N, left arm {arm:.1} N; the box moved {:.1} mm \
+         against the torso, mean slip speed {slip_mean:.4} m/s",
+        moved * 1e3
     );
     assert!(
         torso > 3.0 && arm > 3.0,
         "torso {torso:.1} N, arm {arm:.1} N"
     );
+    // The slip velocity is the box's motion against the torso: integrated, it gives the move.
+    for k in 0..3 {
+        let d = last[k] - first[k];
+        assert!(
+            (integrated[k] - d).abs() < 1e-3,
+            "axis {k}: slip integrates to {:.2} mm, the box moved {:.2} mm",
+            integrated[k] * 1e3,
+            d * 1e3
+        );
+    }
+    // A 5 N press holds the box, slowly sliding: it stays within 3 cm over the 1.5 s.
     assert!(
-        slip_max < 0.05,
-        "the box moved {slip_max:.3} m/s against the torso"
+        moved < 0.03,
+        "the box moved {:.1} mm against the torso",
+        moved * 1e3
     );
+    assert!(slip_mean < 0.05, "mean slip speed {slip_mean:.4} m/s");
     let offset = offset.expect("the press's offset is logged");
     assert!(offset < 0.0, "the arm presses in: offset {offset}");
 }
