@@ -5,7 +5,8 @@ use super::report::{PlotSpec, Report, md_table};
 use super::shard::parallel;
 use serde::Serialize;
 use std::path::Path as FsPath;
-use wbhold_control::{TRACKER_GAINS, Variant, VelocityTracker};
+use wbhold_behavior::steps::walk::velocity_tracker;
+use wbhold_control::{Variant, VelocityTracker};
 use wbhold_kin::frames::quat_x_axis;
 use wbhold_log::EventSink;
 use wbhold_robot::Robot;
@@ -272,14 +273,13 @@ fn walk_once(
     let dt = robot.sim().timestep();
     let stand_ticks = (o.stand_s / dt).round() as usize;
     let walk_ticks = (VELOCITY_WALK_S / dt).round() as usize;
-    let limits = o.policy.command_limits();
     let trial = VelocityTrial {
         kg,
         policy: o.policy,
         stand_ticks,
         steps: stand_ticks + walk_ticks,
         window_start: stand_ticks + walk_ticks - (VELOCITY_WINDOW_S / dt).round() as usize,
-        tracker: tracked.then(|| VelocityTracker::new(TRACKER_GAINS, [limits.vx, limits.vy])),
+        tracker: tracked.then(|| velocity_tracker(o.policy)),
         wrists,
         k: 0,
         w: Window::default(),

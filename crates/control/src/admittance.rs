@@ -7,11 +7,11 @@
 //! Integrated semi-implicitly (velocity first) at the control rate; the offset is clamped to a
 //! range so a lost contact cannot drive the point away without bound.
 //!
-//! The measured force is low-passed over [`INPUT_FILTER_S`] before it enters F_ext. Fed raw, a
-//! press alternated every 1 ms tick: the admittance's acceleration goes into the upper body's
-//! feedforward (M(q)·q̈ of the reference), so a contact force spike became a torque that
-//! released the contact on the next tick and pressed it again on the one after (a box between
-//! wrist and torso read 40 N and 1 N on alternate ticks, the shoulder pitch torque +9/−15 N·m),
+//! The measured force is low-passed (`input_filter_s`, by default [`INPUT_FILTER_S`]) before it
+//! enters F_ext. Fed raw, a press alternated every 1 ms tick: the admittance's acceleration
+//! goes into the upper body's feedforward (M(q)·q̈ of the reference), so a contact force spike
+//! became a torque that released the contact on the next tick and pressed it again on the one
+//! after (a box between wrist and torso read 40 N and 1 N on alternate ticks, the shoulder pitch torque +9/−15 N·m),
 //! and a held box rattled loose. Five milliseconds cut that two-tick alternation about tenfold
 //! and leave the press's response (tens of ms) as it was.
 
@@ -56,7 +56,7 @@ pub struct Admittance {
     pub x: f64,
     pub v: f64,
     pub a: f64,
-    /// The measured force low-passed over [`INPUT_FILTER_S`] (N).
+    /// The measured force low-passed over `params.input_filter_s` (N).
     pub force: f64,
 }
 

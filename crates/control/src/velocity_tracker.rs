@@ -85,11 +85,6 @@ impl VelocityTracker {
     pub fn trim(&self) -> [f64; 2] {
         self.trim
     }
-
-    /// The low-passed measured velocity (m/s).
-    pub fn filtered(&self) -> [f64; 2] {
-        self.filtered
-    }
 }
 
 #[cfg(test)]

@@ -50,6 +50,8 @@ pub struct ContactDetail {
     pub normal_force: f64,
     /// The tangential (friction) force on the second geom, world frame (N).
     pub tangential: [f64; 3],
+    /// The whole contact force on the second geom, world frame (N).
+    pub force: [f64; 3],
     /// The contact's sliding friction coefficient.
     pub mu: f64,
 }
@@ -210,25 +212,17 @@ impl Sim {
     /// Calls `f(pos, force)` for every current contact: its world position and the contact
     /// force on the second geom in world coordinates (N). Allocation-free (for logging).
     pub fn for_each_contact_force(&self, mut f: impl FnMut([f64; 3], [f64; 3])) {
-        for (i, c) in self.data.contact().iter().enumerate() {
-            let Ok(l) = self.data.try_contact_force(i) else {
-                continue;
-            };
-            // contact_force is in the contact frame, whose rows are the normal and tangents.
-            let r = &c.frame;
-            let w: [f64; 3] =
-                std::array::from_fn(|k| l[0] * r[k] + l[1] * r[3 + k] + l[2] * r[6 + k]);
-            f(c.pos, w);
-        }
+        self.for_each_contact_detail(|c| f(c.pos, c.force));
     }
 
-    /// Calls `f` for every current contact with its forces split into normal and tangential
-    /// parts and its friction coefficient. Allocation-free (for logging).
+    /// Calls `f` for every current contact with its force, also split into normal and
+    /// tangential parts, and its friction coefficient. Allocation-free (for logging).
     pub fn for_each_contact_detail(&self, mut f: impl FnMut(&ContactDetail)) {
         for (i, c) in self.data.contact().iter().enumerate() {
             let Ok(l) = self.data.try_contact_force(i) else {
                 continue;
             };
+            // contact_force is in the contact frame, whose rows are the normal and tangents.
             let r = &c.frame;
             f(&ContactDetail {
                 geoms: [c.geom1.max(0) as usize, c.geom2.max(0) as usize],
@@ -236,6 +230,7 @@ impl Sim {
                 normal: [r[0], r[1], r[2]],
                 normal_force: l[0],
                 tangential: std::array::from_fn(|k| l[1] * r[3 + k] + l[2] * r[6 + k]),
+                force: std::array::from_fn(|k| l[0] * r[k] + l[1] * r[3 + k] + l[2] * r[6 + k]),
                 mu: c.friction[0],
             });
         }

@@ -22,6 +22,13 @@ pub fn heading_rate(heading: f64, yaw: f64) -> f64 {
     (HEADING_GAIN * wrap_angle(heading - yaw)).clamp(-MAX_STEER, MAX_STEER)
 }
 
+/// The velocity tracker of a walk with `policy`: [`TRACKER_GAINS`], commands within the
+/// policy's trained vx and vy.
+pub fn velocity_tracker(policy: wbhold_task::PolicyName) -> VelocityTracker {
+    let limits = policy.command_limits();
+    VelocityTracker::new(TRACKER_GAINS, [limits.vx, limits.vy])
+}
+
 /// The pelvis's yaw now (rad).
 pub(crate) fn pelvis_yaw(robot: &Robot) -> f64 {
     yaw_of_quat(robot.sim().xquat(robot.pelvis()))
@@ -42,11 +49,8 @@ pub struct Walk {
 impl Walk {
     /// `expected`: the step's expected duration (the default timeout is twice it plus 5 s).
     pub fn new(expected: f64, walk: wbhold_task::Walk) -> Walk {
-        let limits = walk.policy.command_limits();
         Walk {
-            tracker: walk
-                .track_velocity
-                .then(|| VelocityTracker::new(TRACKER_GAINS, [limits.vx, limits.vy])),
+            tracker: walk.track_velocity.then(|| velocity_tracker(walk.policy)),
             timeout: walk.timeout.unwrap_or(2.0 * expected + 5.0),
             walk,
             clock: Clock::default(),
