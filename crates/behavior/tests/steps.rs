@@ -233,6 +233,33 @@ tolerance = 0.04
 }
 
 #[test]
+fn a_walk_to_a_point_ends_within_a_tolerance_finer_than_the_sway() {
+    // The pelvis sways ±2–3 cm at a stand: judged on one sample, a 1.5 cm tolerance flickered
+    // in and out, and the walk stood at its edge until the timeout. It ends on the mean over
+    // the settle window.
+    let src = r#"
+[task]
+name = "walk_to_point_fine"
+[[steps]]
+kind = "hold"
+height = 0.74
+duration = 1.0
+[[steps]]
+kind = "walk"
+to = [0.5, 0.05]
+tolerance = 0.015
+timeout = 15.0
+"#;
+    let (state, seq, world, _) = common::run_src(src, 30.0);
+    assert_eq!(state, SeqState::Finished, "{:?}", seq.results());
+    let p = world.sim().xpos(world.pelvis());
+    assert!(
+        (p[0] - 0.5).hypot(p[1] - 0.05) < 0.04,
+        "pelvis {p:?}, the point [0.5, 0.05]"
+    );
+}
+
+#[test]
 fn a_wait_until_contact_ends_when_the_object_touches_what_it_names() {
     // A cube dropped from 10 cm above a small table; a shelf elsewhere it never touches.
     let scene = r#"

@@ -47,7 +47,7 @@ impl ArmFrame {
                 .iter()
                 .flat_map(|g| g.iter().copied())
                 .collect(),
-            ArmFrame::Wrist => wrist.chain(hand.mount_zone).collect(),
+            ArmFrame::Wrist => wrist.chain(hand.mount_zones.iter().copied()).collect(),
             ArmFrame::Forearm => std::iter::once("forearm").chain(wrist.take(1)).collect(),
             // An object under the arm touches the upper arm and, near the elbow, the forearm.
             ArmFrame::UpperArm => vec!["upper_arm"],
@@ -59,14 +59,18 @@ impl ArmFrame {
 /// A sum of scalar sensors (e.g. the touch zones of one arm frame), resolved once.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorSum {
-    adr: [usize; 4],
+    adr: [usize; SensorSum::MAX],
     n: usize,
 }
 
 impl SensorSum {
+    /// The most sensors one sum holds (a 29-DoF wrist: three links and the gripper's mount and
+    /// base).
+    pub const MAX: usize = 6;
+
     pub fn new(sim: &Sim, names: &[String]) -> Result<SensorSum, SimError> {
-        let mut adr = [0; 4];
-        let n = names.len().min(4);
+        let mut adr = [0; SensorSum::MAX];
+        let n = names.len().min(SensorSum::MAX);
         for (a, name) in adr.iter_mut().zip(names) {
             *a = sim.sensor(name)?.adr;
         }
@@ -77,5 +81,46 @@ impl SensorSum {
     pub fn read(&self, sim: &Sim) -> f64 {
         let s = sim.sensordata();
         self.adr[..self.n].iter().map(|&a| s[a]).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wbhold_sim::{EndEffector, RobotBody};
+
+    #[test]
+    fn the_wrist_frame_feels_the_gripper_base() {
+        // A box pressed beside the torso with the gripper pointing forward meets the 2F-85's
+        // base (wider than its mount) first: with the base outside the sum the press read 0 N
+        // while the base pushed the box with 40 N.
+        let robot = Variant::of(RobotBody::G1_29dof, [EndEffector::Robotiq2f85; 2]);
+        for side in Side::BOTH {
+            let s = ArmFrame::Wrist.sensors(&robot, side);
+            let base = touch_sensor(side.as_str(), "gripper_base");
+            assert!(s.contains(&base), "{side:?}: {s:?}");
+        }
+    }
+
+    #[test]
+    fn every_frame_of_every_variant_fits_one_sensor_sum() {
+        for body in [RobotBody::G1_29dof, RobotBody::G1_23dof] {
+            for hand in [
+                EndEffector::Robotiq2f85,
+                EndEffector::Allegro,
+                EndEffector::None,
+            ] {
+                let robot = Variant::of(body, [hand; 2]);
+                for frame in ArmFrame::ALL {
+                    for side in Side::BOTH {
+                        let n = frame.sensors(&robot, side).len();
+                        assert!(
+                            n <= SensorSum::MAX,
+                            "{body:?} {hand:?} {frame:?}: {n} sensors"
+                        );
+                    }
+                }
+            }
+        }
     }
 }

@@ -65,8 +65,8 @@ pub struct HandDesc {
     pub ft_body: Option<&'static str>,
     /// Touch zones on the hand (`body` without the side and prefix).
     pub zones: &'static [Zone],
-    /// The zone on the hand's base, counted as part of the wrist in holds.
-    pub mount_zone: Option<&'static str>,
+    /// The zones on the hand's base, counted as part of the wrist in holds.
+    pub mount_zones: &'static [&'static str],
     /// The two opposing sides of a grasp, as zone names: a grasp holds when both touch.
     pub grasp_sides: [&'static [&'static str]; 2],
     /// Actuators (without side and prefix) and their commands: open, power grasp, pinch.
@@ -193,6 +193,10 @@ pub static ROBOTIQ_2F85: HandDesc = HandDesc {
             body: "base_mount",
         },
         Zone {
+            zone: "gripper_base",
+            body: "base",
+        },
+        Zone {
             zone: "gripper_left_pad",
             body: "left_pad",
         },
@@ -201,7 +205,9 @@ pub static ROBOTIQ_2F85: HandDesc = HandDesc {
             body: "right_pad",
         },
     ],
-    mount_zone: Some("gripper_mount"),
+    // The base is wider than the mount: a box pressed beside the wrist with the gripper
+    // pointing forward meets the base first (side holds), so it is part of the wrist's press.
+    mount_zones: &["gripper_mount", "gripper_base"],
     grasp_sides: [&["gripper_left_pad"], &["gripper_right_pad"]],
     actuators: &["fingers_actuator"],
     // menagerie's actuator: 0 open … 255 closed.
@@ -251,7 +257,7 @@ pub static ALLEGRO: HandDesc = HandDesc {
             body: "rf_tip",
         },
     ],
-    mount_zone: Some("hand_palm"),
+    mount_zones: &["hand_palm"],
     grasp_sides: [&["hand_th"], &["hand_ff", "hand_mf", "hand_rf"]],
     actuators: &[
         "ffa0", "ffa1", "ffa2", "ffa3", "mfa0", "mfa1", "mfa2", "mfa3", "rfa0", "rfa1", "rfa2",
@@ -289,7 +295,7 @@ pub static NO_HAND: HandDesc = HandDesc {
     pinch: [[0.05, 0.0, 0.0]; 2],
     ft_body: None,
     zones: &[],
-    mount_zone: None,
+    mount_zones: &[],
     grasp_sides: [&[], &[]],
     actuators: &[],
     open: &[],

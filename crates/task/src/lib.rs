@@ -888,7 +888,7 @@ pub enum WalkUntil {
 }
 
 /// Where a walk brings the robot: until the goal is at `at` in the pelvis's heading frame
-/// (x forward, y left; m), within `tolerance` (m), for [`REACH_SETTLE_S`].
+/// (x forward, y left; m): its mean error over [`REACH_SETTLE_S`], standing, within `tolerance` (m).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WalkTarget {
     pub goal: ReachGoal,
@@ -916,8 +916,8 @@ impl WalkTarget {
     }
 }
 
-/// A walk to an object ends once the object has been within tolerance for this long (s): the
-/// pelvis sways within every step.
+/// A walk to an object ends once the robot has stood this long (s) with the goal within
+/// tolerance on average: the pelvis sways within every step and at a stand.
 pub const REACH_SETTLE_S: f64 = 0.6;
 /// Top speed of a walk to an object when the step gives no `vx` (m/s).
 pub const REACH_SPEED: f64 = 0.3;

@@ -21,8 +21,29 @@ pub struct WalkTo {
     clock: Clock,
     heading: f64,
     steered_at: f64,
-    /// Since when the goal has been within tolerance.
-    still_since: Option<f64>,
+    /// The settle window, open since the goal first came within tolerance.
+    settle: Option<Settle>,
+    /// After a window whose mean missed, the walk steps on until then before it settles again.
+    walk_until: f64,
+}
+
+/// The goal's error over the settle window. The pelvis sways within every step (±2–3 cm at a
+/// stand), so one sample at the window's edge says little: the walk ends when the window's
+/// *mean* error is within tolerance, and it only walks on before the window closes if the goal
+/// moves clearly away (twice the tolerance). Ending on the sample alone left a robot standing at
+/// the tolerance's edge with the goal flickering in and out until the timeout.
+#[derive(Debug, Clone, Copy)]
+struct Settle {
+    since: f64,
+    sum: [f64; 2],
+    samples: u32,
+}
+
+impl Settle {
+    fn mean(&self) -> f64 {
+        let n = f64::from(self.samples.max(1));
+        (self.sum[0] / n).hypot(self.sum[1] / n)
+    }
 }
 
 impl WalkTo {
@@ -32,7 +53,8 @@ impl WalkTo {
             clock: Clock::default(),
             heading: 0.0,
             steered_at: 0.0,
-            still_since: None,
+            settle: None,
+            walk_until: 0.0,
         }
     }
 
@@ -89,32 +111,45 @@ impl Behavior for WalkTo {
         let dist = d[0].hypot(d[1]);
         let timeout = self.walk.timeout.unwrap_or(REACH_TIMEOUT_S);
         let steer = heading_rate(self.heading, yaw);
-        let (cx, cy) = if dist <= r.tolerance {
-            let since = *self.still_since.get_or_insert(time);
-            if time - since >= wbhold_task::REACH_SETTLE_S {
-                return match robot.set_walk_command(policy, 0.0, 0.0, 0.0) {
-                    Ok(()) => Status::Done,
-                    Err(e) => Status::Failed(Failure::new(FailureKind::Policy, e.to_string())),
-                };
+        if self.settle.is_none() && elapsed >= timeout {
+            let what = match &r.goal {
+                ReachGoal::Object(o) => format!("`{o}` is"),
+                ReachGoal::Point(q) => format!("the pelvis is, from [{:.2}, {:.2}],", q[0], q[1]),
+            };
+            return Status::Failed(Failure::new(
+                FailureKind::Timeout,
+                format!(
+                    "{what} {:.0} mm from where the walk should bring it after {elapsed:.1} s",
+                    dist * 1e3
+                ),
+            ));
+        }
+        if self.settle.is_none() && dist <= r.tolerance && time >= self.walk_until {
+            self.settle = Some(Settle {
+                since: time,
+                sum: [0.0; 2],
+                samples: 0,
+            });
+        }
+        if let Some(w) = self.settle.as_mut() {
+            w.sum = [w.sum[0] + d[0], w.sum[1] + d[1]];
+            w.samples += 1;
+            if dist > 2.0 * r.tolerance {
+                self.settle = None;
+            } else if time - w.since >= wbhold_task::REACH_SETTLE_S {
+                if w.mean() <= r.tolerance {
+                    return match robot.set_walk_command(policy, 0.0, 0.0, 0.0) {
+                        Ok(()) => Status::Done,
+                        Err(e) => Status::Failed(Failure::new(FailureKind::Policy, e.to_string())),
+                    };
+                }
+                self.settle = None;
+                self.walk_until = time + 0.5 * wbhold_task::REACH_SETTLE_S;
             }
+        }
+        let (cx, cy) = if self.settle.is_some() || dist < 1e-9 {
             (0.0, 0.0)
         } else {
-            self.still_since = None;
-            if elapsed >= timeout {
-                let what = match &r.goal {
-                    ReachGoal::Object(o) => format!("`{o}` is"),
-                    ReachGoal::Point(q) => {
-                        format!("the pelvis is, from [{:.2}, {:.2}],", q[0], q[1])
-                    }
-                };
-                return Status::Failed(Failure::new(
-                    FailureKind::Timeout,
-                    format!(
-                        "{what} {:.0} mm from where the walk should bring it after {elapsed:.1} s",
-                        dist * 1e3
-                    ),
-                ));
-            }
             // Slow down near the goal, but not below what the policy walks at.
             let v = (REACH_GAIN * dist).clamp(REACH_MIN_SPEED, vx.max(REACH_MIN_SPEED));
             (d[0] / dist * v, d[1] / dist * v)
