@@ -38,8 +38,8 @@ fn a_side_hold_keeps_the_box_against_the_torso_side_while_walking_two_metres() {
     let pelvis = num(&s["pelvis_end"]);
     let start = num(&s["pelvis_start"]);
     let bx = num(&s["objects"][0]["pos"]);
-    // Walked in and on (0.22 m + 2 m, less the settling) with the box beside the torso's left
-    // side — off its shelf (0.2 m ahead of the start), up at the chest.
+    // Walked in and on (about 0.3 m + 2 m, less the settling) with the box beside the torso's
+    // left side — off its shelf (0.35 m ahead of the start), up at the chest.
     assert!(pelvis[0] - start[0] > 2.0, "{pelvis:?}");
     let rel_y = bx[1] - pelvis[1];
     assert!(
