@@ -207,29 +207,28 @@ tolerance = 0.03
     assert!(p[0] > 0.5, "pelvis {p:?}");
 }
 
+/// Settles HOMIE, walks to `to` with `tolerance` (and `extra` keys), and returns the pelvis at
+/// the end; fails unless the walk finished.
+fn walk_to_point(to: [f64; 2], tolerance: f64, extra: &str) -> [f64; 3] {
+    let src = format!(
+        "[task]\nname = \"walk_to_point\"\n[[steps]]\nkind = \"hold\"\nheight = 0.74\n\
+         duration = 1.0\n[[steps]]\nkind = \"walk\"\nto = [{}, {}]\ntolerance = {tolerance}\n{extra}",
+        to[0], to[1]
+    );
+    let (state, seq, world, _) = common::run_src(&src, 40.0);
+    assert_eq!(state, SeqState::Finished, "{:?}", seq.results());
+    assert!(yaw_of_quat(world.sim().xquat(world.pelvis())).abs() < 0.1);
+    world.sim().xpos(world.pelvis())
+}
+
 #[test]
 fn a_walk_to_a_point_brings_the_pelvis_there() {
-    let src = r#"
-[task]
-name = "walk_to_point"
-[[steps]]
-kind = "hold"
-height = 0.74
-duration = 1.0
-[[steps]]
-kind = "walk"
-to = [0.8, 0.12]
-tolerance = 0.04
-"#;
-    let (state, seq, world, _) = common::run_src(src, 40.0);
-    assert_eq!(state, SeqState::Finished, "{:?}", seq.results());
     // ≈ 0.85 m forward from where HOMIE settled and 12 cm to the left, heading kept.
-    let p = world.sim().xpos(world.pelvis());
+    let p = walk_to_point([0.8, 0.12], 0.04, "");
     assert!(
         (p[0] - 0.8).hypot(p[1] - 0.12) < 0.06,
         "pelvis {p:?}, the point [0.8, 0.12]"
     );
-    assert!(yaw_of_quat(world.sim().xquat(world.pelvis())).abs() < 0.1);
 }
 
 #[test]
@@ -237,22 +236,7 @@ fn a_walk_to_a_point_ends_within_a_tolerance_finer_than_the_sway() {
     // The pelvis sways ±2–3 cm at a stand: judged on one sample, a 1.5 cm tolerance flickered
     // in and out, and the walk stood at its edge until the timeout. It ends on the mean over
     // the settle window.
-    let src = r#"
-[task]
-name = "walk_to_point_fine"
-[[steps]]
-kind = "hold"
-height = 0.74
-duration = 1.0
-[[steps]]
-kind = "walk"
-to = [0.5, 0.05]
-tolerance = 0.015
-timeout = 15.0
-"#;
-    let (state, seq, world, _) = common::run_src(src, 30.0);
-    assert_eq!(state, SeqState::Finished, "{:?}", seq.results());
-    let p = world.sim().xpos(world.pelvis());
+    let p = walk_to_point([0.5, 0.05], 0.015, "timeout = 15.0\n");
     assert!(
         (p[0] - 0.5).hypot(p[1] - 0.05) < 0.04,
         "pelvis {p:?}, the point [0.5, 0.05]"
