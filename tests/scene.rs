@@ -29,7 +29,8 @@ fn composed_scene_has_every_named_element() {
     assert_eq!(sim.nu(), 31, "29 G1 motors + 2 gripper actuators");
     let sensors = sim.sensor_names();
     let zones = wbhold_sim::scene::touch_zones(sim.robot());
-    assert_eq!(zones.len(), 18, "torso 2 + 8 per arm");
+    // Per arm: upper arm, forearm, three wrist links, the gripper's mount, base and two pads.
+    assert_eq!(zones.len(), 20, "torso 2 + 9 per arm");
     for s in zones {
         assert!(
             sensors.contains(&s.sensor),
