@@ -24,7 +24,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Summary fields that depend on the wall clock or the output path.
-const UNSTABLE_FIELDS: [&str; 4] = wbhold_runtime::Summary::WALL_CLOCK_FIELDS;
+const UNSTABLE_FIELDS: [&str; 6] = wbhold_runtime::Summary::WALL_CLOCK_FIELDS;
 
 /// The environment of a fixture run: glibc's math on its SSE2 code, tract's kernels without
 /// a vendor's cost model.

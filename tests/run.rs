@@ -58,6 +58,51 @@ fn same_task_and_seed_give_identical_simulated_results() {
     assert!(sa.simulated().get("wall_time_s").is_none());
 }
 
+#[test]
+fn a_run_from_the_model_cache_writes_the_same_log_byte_for_byte() {
+    // The first run compiles the scene and stores it in an empty cache, the second loads it from
+    // there, a third runs with the cache off: the three logs are the same bytes.
+    let dir = common::scratch("model_cache");
+    let cache = dir.join("cache");
+    let task = common::task_path("hold_walk.toml");
+    let run = |name: &str, cache_env: &std::ffi::OsStr| {
+        let mcap = dir.join(format!("{name}.mcap"));
+        let summary = dir.join(format!("{name}.json"));
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_wbhold"))
+            .arg("run")
+            .arg(&task)
+            .args(["--duration", "1.5", "--quiet", "--out"])
+            .arg(&mcap)
+            .arg("--summary")
+            .arg(&summary)
+            .env("WBHOLD_CACHE", cache_env)
+            .current_dir(common::repo())
+            .output()
+            .expect("spawn wbhold");
+        // Cut short, the walk's success criterion is not met: the run's outcome is not the
+        // point, its log is.
+        let s: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&summary).unwrap_or_else(|e| {
+                panic!("no summary ({e}): {}", String::from_utf8_lossy(&out.stderr))
+            }))
+            .unwrap();
+        assert_eq!(s["fell"], false);
+        (std::fs::read(&mcap).unwrap(), s)
+    };
+    let (compiled, s1) = run("compiled", cache.as_os_str());
+    let (cached, s2) = run("cached", cache.as_os_str());
+    let (off, s3) = run("off", std::ffi::OsStr::new("off"));
+    assert_eq!(s1["model"], "compiled");
+    assert_eq!(s2["model"], "cache");
+    assert_eq!(s3["model"], "compiled");
+    assert!(compiled == cached, "the cached model's log differs");
+    assert!(compiled == off, "the log with the cache off differs");
+    let startup = |s: &serde_json::Value| s["startup_wall_s"].as_f64().expect("startup_wall_s");
+    for s in [&s1, &s2, &s3] {
+        assert!(startup(s) > 0.0 && startup(s) < s["wall_time_s"].as_f64().unwrap());
+    }
+}
+
 /// Reads an MCAP file with the Rust reader: per topic, the message log times.
 fn read_mcap(path: &std::path::Path) -> BTreeMap<String, Vec<u64>> {
     let bytes = std::fs::read(path).expect("read mcap");

@@ -13,7 +13,7 @@ use wbhold_control::{
 use wbhold_kin::frames::{Heading, tilt_deg, unrotate_yaw, yaw_of_quat};
 use wbhold_kin::{IkError, Pose};
 use wbhold_sim::scene::SceneOptions;
-use wbhold_sim::{Assets, Side, Sim, SimError};
+use wbhold_sim::{Assets, ModelCache, Side, Sim, SimError};
 use wbhold_task::{PolicyName, TargetFrame, TaskFile, UpperController, Walk};
 
 /// Pelvis height under which the robot counts as fallen (m).
@@ -49,6 +49,17 @@ impl Robot {
         Robot::with_options(assets, task, SceneOptions::default())
     }
 
+    /// [`Robot::new`] with its compiled model from `cache` when the scene was built before
+    /// (and stored there when not): what a task run does, see [`ModelCache`]. Experiments and
+    /// tests, whose scenes rarely repeat, compile.
+    pub fn cached(
+        assets: &Assets,
+        task: &TaskFile,
+        cache: &ModelCache,
+    ) -> Result<Robot, RobotError> {
+        Robot::build(assets, task, SceneOptions::default(), cache)
+    }
+
     /// [`Robot::new`] with composition options (e.g. a welded pelvis for controller tests).
     /// A welded pelvis is welded where the robot stands after placement.
     pub fn with_options(
@@ -66,6 +77,7 @@ impl Robot {
                     weld_pelvis: Some(at),
                     ..opts
                 },
+                &ModelCache::off(),
             )?;
             let base = r.sim.free_joint_qpos("floating_base_joint")?;
             r.sim.qpos_mut()[base..base + 7]
@@ -73,11 +85,16 @@ impl Robot {
             r.sim.forward();
             return Ok(r);
         }
-        Robot::build(assets, task, opts)
+        Robot::build(assets, task, opts, &ModelCache::off())
     }
 
-    fn build(assets: &Assets, task: &TaskFile, opts: SceneOptions) -> Result<Robot, RobotError> {
-        let mut sim = wbhold_sim::build_with(assets, &task.scene(), opts)?;
+    fn build(
+        assets: &Assets,
+        task: &TaskFile,
+        opts: SceneOptions,
+        cache: &ModelCache,
+    ) -> Result<Robot, RobotError> {
+        let mut sim = wbhold_sim::build_cached(assets, &task.scene(), opts, cache)?;
         let mut control = WholeBody::new(&sim, StandConfig::default())?;
         let pose = control.legs.pose_by_name();
         place_robot(

@@ -8,6 +8,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 use wbhold_log::{Event, Level};
+use wbhold_sim::ModelOrigin;
 use wbhold_task::TaskFile;
 
 /// Options of one run.
@@ -67,6 +68,12 @@ pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError>
         .clone()
         .unwrap_or_else(|| default_mcap_path(&task.task.name));
     let mut runner = Runner::for_task(task, seed, Some((&mcap_path, None)))?;
+    let startup_wall_s = wall.elapsed().as_secs_f64();
+    let model = match runner.robot().sim().model().origin() {
+        ModelOrigin::Cached => "cache".to_string(),
+        ModelOrigin::Compiled | ModelOrigin::CompiledAndCached => "compiled".to_string(),
+        ModelOrigin::CompiledNotCached(why) => format!("compiled, not cached: {why}"),
+    };
 
     let dt = runner.robot().sim().timestep();
     let expected = opts.duration.unwrap_or_else(|| task.expected_duration());
@@ -159,6 +166,8 @@ pub fn run_task(task: &TaskFile, opts: &RunOptions) -> Result<Summary, RunError>
         wall_time_s: wall_s,
         real_time_factor: if wall_s > 0.0 { time / wall_s } else { 0.0 },
         physics_wall_s: sim.physics_time().as_secs_f64(),
+        startup_wall_s,
+        model,
         fell: end.fell,
         success: ok && !end.fell && criteria_ok,
         stop_reason: reason.label(),

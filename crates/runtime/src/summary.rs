@@ -21,6 +21,12 @@ pub struct Summary {
     pub real_time_factor: f64,
     /// Wall-clock seconds of `wall_time_s` spent inside MuJoCo's step (the physics).
     pub physics_wall_s: f64,
+    /// Wall-clock seconds of `wall_time_s` before the first tick: the scene built (or its
+    /// compiled model loaded from the cache), the policies loaded, the log opened.
+    pub startup_wall_s: f64,
+    /// `compiled`, `cache` (the compiled model loaded from wbhold's cache) or
+    /// `compiled, not cached: <why>`.
+    pub model: String,
     /// Pelvis below 0.5 m or tilted over 45°.
     pub fell: bool,
     pub success: bool,
@@ -45,8 +51,15 @@ pub struct Summary {
 
 impl Summary {
     /// The fields that differ between two runs of the same task and seed.
-    pub const WALL_CLOCK_FIELDS: [&str; 4] =
-        ["wall_time_s", "real_time_factor", "physics_wall_s", "mcap"];
+    /// (`model` differs when one of them found the compiled model in the cache.)
+    pub const WALL_CLOCK_FIELDS: [&str; 6] = [
+        "wall_time_s",
+        "real_time_factor",
+        "physics_wall_s",
+        "startup_wall_s",
+        "model",
+        "mcap",
+    ];
 
     /// The summary without wall-clock fields, for comparing two runs.
     pub fn simulated(&self) -> serde_json::Value {
@@ -74,6 +87,10 @@ impl Summary {
             self.real_time_factor,
             self.physics_wall_s,
             100.0 * self.physics_wall_s / self.wall_time_s.max(1e-9)
+        );
+        s += &format!(
+            "  start-up {:.2} s (model: {})\n",
+            self.startup_wall_s, self.model
         );
         s += &format!(
             "  fell: {}   pelvis: up to {:.3} m from where it stood at 1 s, ends at z {:.3} m\n",

@@ -6,7 +6,7 @@ use std::path::Path;
 use wbhold_behavior::{SeqState, Sequencer};
 use wbhold_log::{EventSink, Tap};
 use wbhold_robot::Robot;
-use wbhold_sim::Assets;
+use wbhold_sim::{Assets, ModelCache};
 use wbhold_task::TaskFile;
 
 impl Driver for Sequencer {
@@ -33,15 +33,16 @@ impl Driver for Sequencer {
 }
 
 impl Runner<Sequencer> {
-    /// Builds the robot of `task` and readies its steps; with `log`, the run is written to
-    /// that MCAP file (and `tap`, if any, sees every message).
+    /// Builds the robot of `task` (its compiled model from wbhold's cache when this scene ran
+    /// before, [`ModelCache::from_env`]) and readies its steps; with `log`, the run is written
+    /// to that MCAP file (and `tap`, if any, sees every message).
     pub fn for_task(
         task: &TaskFile,
         seed: u64,
         log: Option<(&Path, Option<Box<dyn Tap>>)>,
     ) -> Result<Runner<Sequencer>, RunError> {
         let assets = Assets::locate()?;
-        let mut robot = Robot::new(&assets, task)?;
+        let mut robot = Robot::cached(&assets, task, &ModelCache::from_env())?;
         // Before the log exists: a task whose policy weights are missing leaves no log.
         robot.load_policies(&task.policies())?;
         let log = match log {
@@ -79,7 +80,7 @@ impl Runner<Sequencer> {
     /// steps; the log goes on, its times continuing from `offset_s`.
     pub fn reset(&mut self, task: &TaskFile, offset_s: f64) -> Result<(), RunError> {
         let assets = Assets::locate()?;
-        let mut robot = Robot::new(&assets, task)?;
+        let mut robot = Robot::cached(&assets, task, &ModelCache::from_env())?;
         robot.load_policies(&task.policies())?;
         if let Some(log) = self.log_mut() {
             log.restart(&robot, &task.task.name, offset_s)?;

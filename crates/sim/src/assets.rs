@@ -50,7 +50,8 @@ pub struct Assets {
     root: PathBuf,
 }
 
-static VERIFIED: Mutex<Option<HashMap<PathBuf, String>>> = Mutex::new(None);
+/// The stamps of files known to match, loaded from the cache folder on first use.
+static VERIFIED: Mutex<Option<HashMap<PathBuf, Stamp>>> = Mutex::new(None);
 
 impl Assets {
     /// `WBHOLD_ASSETS`, else `.deps/assets` in the current folder, else in the checkout this
@@ -91,27 +92,46 @@ impl Assets {
     }
 
     /// Checks every manifest file under `prefix` (e.g. `unitree_g1/`) and returns the folder.
-    /// Results are cached per process, so repeated scene builds hash each file once.
+    /// A file is hashed once while its size and modification time stay as they were when it
+    /// matched: within a process, and across processes through `verified-assets.tsv` in the
+    /// cache folder ([`crate::cache::cache_root`]), so a warm start-up reads no asset.
     pub fn verified_dir(&self, prefix: &str) -> Result<PathBuf, SimError> {
+        let mut guard = VERIFIED.lock().unwrap_or_else(|p| p.into_inner());
+        let known = guard.get_or_insert_with(load_stamps);
+        let mut learned = false;
         for entry in manifest().iter().filter(|e| e.path.starts_with(prefix)) {
-            self.verify_file(entry)?;
+            learned |= self.verify_file(entry, known)?;
+        }
+        if learned {
+            save_stamps(known);
         }
         Ok(self.root.join(prefix))
     }
 
-    fn verify_file(&self, entry: &ManifestEntry) -> Result<(), SimError> {
+    /// Checks one file; `Ok(true)` when it had to be hashed (a new stamp in `known`).
+    fn verify_file(
+        &self,
+        entry: &ManifestEntry,
+        known: &mut HashMap<PathBuf, Stamp>,
+    ) -> Result<bool, SimError> {
         let path = self.root.join(&entry.path);
+        let meta = match std::fs::metadata(&path) {
+            Ok(m) if m.is_file() => m,
+            _ => {
+                return Err(SimError::AssetMissing {
+                    path,
+                    hint: HINT.to_string(),
+                });
+            }
+        };
         let key = path.canonicalize().unwrap_or_else(|_| path.clone());
-        if let Ok(guard) = VERIFIED.lock()
-            && guard.as_ref().and_then(|m| m.get(&key)) == Some(&entry.sha256)
-        {
-            return Ok(());
-        }
-        if !path.is_file() {
-            return Err(SimError::AssetMissing {
-                path,
-                hint: HINT.to_string(),
-            });
+        let stamp = Stamp {
+            sha256: entry.sha256.clone(),
+            len: meta.len(),
+            mtime_ns: mtime_ns(&meta),
+        };
+        if known.get(&key) == Some(&stamp) {
+            return Ok(false);
         }
         let actual = sha256_file(&path)?;
         if actual != entry.sha256 {
@@ -122,12 +142,78 @@ impl Assets {
                 hint: HINT.to_string(),
             });
         }
-        if let Ok(mut guard) = VERIFIED.lock() {
-            guard
-                .get_or_insert_with(HashMap::new)
-                .insert(key, entry.sha256.clone());
-        }
-        Ok(())
+        known.insert(key, stamp);
+        Ok(true)
+    }
+}
+
+/// A file as it was when it matched its manifest hash.
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct Stamp {
+    sha256: String,
+    len: u64,
+    mtime_ns: u128,
+}
+
+fn mtime_ns(meta: &std::fs::Metadata) -> u128 {
+    meta.modified()
+        .ok()
+        .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+        .map_or(0, |d| d.as_nanos())
+}
+
+fn stamps_file() -> Option<PathBuf> {
+    crate::cache::cache_root().map(|d| d.join("verified-assets.tsv"))
+}
+
+/// The stamps of earlier processes (none if there is no cache or no readable file).
+fn load_stamps() -> HashMap<PathBuf, Stamp> {
+    let Some(text) = stamps_file().and_then(|f| std::fs::read_to_string(f).ok()) else {
+        return HashMap::new();
+    };
+    text.lines()
+        .filter_map(|l| {
+            let mut it = l.splitn(4, '\t');
+            let sha256 = it.next()?.to_string();
+            let len = it.next()?.parse().ok()?;
+            let mtime_ns = it.next()?.parse().ok()?;
+            let path = PathBuf::from(it.next()?);
+            Some((
+                path,
+                Stamp {
+                    sha256,
+                    len,
+                    mtime_ns,
+                },
+            ))
+        })
+        .collect()
+}
+
+/// Writes the stamps for later processes, atomically; best effort (a read-only or full disk
+/// only means hashing again next time).
+fn save_stamps(known: &HashMap<PathBuf, Stamp>) {
+    let Some(file) = stamps_file() else {
+        return;
+    };
+    let mut rows: Vec<String> = known
+        .iter()
+        // Files that are gone (a test's scratch copy) are forgotten.
+        .filter(|(p, _)| p.is_file())
+        .filter_map(|(p, s)| {
+            let p = p.to_str().filter(|p| !p.contains(['\t', '\n']))?;
+            Some(format!("{}\t{}\t{}\t{p}\n", s.sha256, s.len, s.mtime_ns))
+        })
+        .collect();
+    rows.sort();
+    let tmp = file.with_extension(format!("{}.tmp", std::process::id()));
+    let ok = file
+        .parent()
+        .is_some_and(|d| std::fs::create_dir_all(d).is_ok())
+        && std::fs::write(&tmp, rows.concat()).is_ok()
+        && std::fs::rename(&tmp, &file).is_ok();
+    if !ok {
+        let _ = std::fs::remove_file(&tmp);
     }
 }
 

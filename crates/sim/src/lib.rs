@@ -7,6 +7,7 @@
 //!   with MjSpec, exporting MJCF;
 //! - [`Sim`]: the running simulation, with name lookups done once at start-up.
 pub mod assets;
+pub mod cache;
 pub mod desc;
 mod error;
 pub mod g1;
@@ -18,6 +19,7 @@ mod sim;
 pub mod variant;
 
 pub use assets::Assets;
+pub use cache::{ModelCache, ModelOrigin};
 pub use desc::{EndEffector, ObjectSpec, PropKind, PropSpec, RobotBody, SceneDesc, Shape, Side};
 pub use error::SimError;
 pub use kinematics::Kinematics;
@@ -30,14 +32,42 @@ pub fn build(assets: &Assets, desc: &SceneDesc) -> Result<Sim, SimError> {
     build_with(assets, desc, scene::SceneOptions::default())
 }
 
-/// [`build`] with composition options.
+/// [`build`] with composition options (composed and compiled; [`build_cached`] can skip both).
 pub fn build_with(
     assets: &Assets,
     desc: &SceneDesc,
     opts: scene::SceneOptions,
 ) -> Result<Sim, SimError> {
+    build_cached(assets, desc, opts, &ModelCache::off())
+}
+
+/// [`build_with`] through `cache`: a scene built before loads its compiled model from there
+/// (the assets are still checked against the manifest); otherwise it is composed, compiled
+/// and stored. [`Model::origin`] says which.
+pub fn build_cached(
+    assets: &Assets,
+    desc: &SceneDesc,
+    opts: scene::SceneOptions,
+    cache: &ModelCache,
+) -> Result<Sim, SimError> {
     check_mujoco_version()?;
-    let mut spec = scene::compose_with(assets, desc, opts)?;
-    let model = scene::compile(&mut spec)?;
-    Ok(Sim::new(model)?.with_robot(variant::Robot::of(desc.body, desc.end_effectors)))
+    let robot = variant::Robot::of(desc.body, desc.end_effectors);
+    for dir in std::iter::once(robot.body.dir).chain(robot.hands.iter().filter_map(|h| h.dir)) {
+        assets.verified_dir(dir)?;
+    }
+    let key = ModelCache::key(assets.root(), desc, &opts);
+    let (model, origin) = match cache.load(&key) {
+        Some(model) => (model, ModelOrigin::Cached),
+        None => {
+            let mut spec = scene::compose_with(assets, desc, opts)?;
+            let model = scene::compile(&mut spec)?;
+            let origin = match (cache.dir(), cache.store(&key, &model)) {
+                (None, _) => ModelOrigin::Compiled,
+                (Some(_), Ok(())) => ModelOrigin::CompiledAndCached,
+                (Some(_), Err(e)) => ModelOrigin::CompiledNotCached(e.to_string()),
+            };
+            (model, origin)
+        }
+    };
+    Ok(Sim::new(model)?.with_robot(robot).with_origin(origin))
 }

@@ -71,6 +71,8 @@ pub struct Model {
     pub(crate) inner: Arc<MjModel>,
     /// The variant it was composed as (body and end-effectors).
     pub(crate) robot: Robot,
+    /// Compiled here or loaded from the compiled-model cache.
+    pub(crate) origin: crate::ModelOrigin,
 }
 
 impl std::fmt::Debug for Model {
@@ -88,7 +90,13 @@ impl Model {
         Model {
             inner: Arc::new(model),
             robot: Robot::default(),
+            origin: crate::ModelOrigin::default(),
         }
+    }
+
+    /// Whether the model was compiled for this build or loaded from the cache.
+    pub fn origin(&self) -> &crate::ModelOrigin {
+        &self.origin
     }
 
     /// The variant this model was composed as.

@@ -104,6 +104,12 @@ impl Sim {
         self
     }
 
+    /// Records where the model came from ([`crate::build_cached`] does).
+    pub(crate) fn with_origin(mut self, origin: crate::ModelOrigin) -> Sim {
+        self.model.origin = origin;
+        self
+    }
+
     pub fn model(&self) -> &Model {
         &self.model
     }

@@ -1,0 +1,225 @@
+//! The on-disk cache of compiled models: start-up without MuJoCo's mesh processing.
+//!
+//! Compiling the composed scene is most of a run's start-up (decoding the G1's meshes, their
+//! convex hulls and bounding-volume hierarchies: ≈ 1 s, twice for the touch zones' sizes), and
+//! the same task and seed always compose the same model. So a compiled model is kept as MuJoCo's
+//! own binary format (MJB, `mj_saveModel`), and a later build of the same scene loads it
+//! (`mj_loadModelBuffer`) instead of composing and compiling: the loaded model is the compiled
+//! one, array for array, so runs step bit for bit alike either way (tested).
+//!
+//! **Key.** An entry is named by the sha256 of everything the compiled model depends on: the
+//! MuJoCo version, a hash of this crate's own source (the composition code, computed by
+//! `build.rs`), the asset manifest (the files' expected hashes), the asset folder, the scene
+//! description and the composition options. Anything else changed makes another key; stale
+//! entries are left to the pruning.
+//!
+//! **Where.** `WBHOLD_CACHE` names the folder (`off` turns the cache off); else
+//! `$XDG_CACHE_HOME/wbhold`, else `$HOME/.cache/wbhold`. The cache is best effort: a folder that
+//! cannot be written, a full disk or a damaged entry only costs the compile (an entry carries the
+//! length and CRC-32 of its bytes, checked before MuJoCo sees them: hashing its ≈ 80 MB with
+//! sha256 took a fifth of a warm start-up). At most [`MAX_BYTES`] of models are
+//! kept; the least recently used go first.
+use crate::SimError;
+use crate::desc::SceneDesc;
+use crate::scene::SceneOptions;
+use mujoco_rs::prelude::MjModel;
+use sha2::{Digest, Sha256};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::SystemTime;
+
+/// Bytes of models kept in the cache folder (an entry of the 29-DoF G1 with two 2F-85 is
+/// ≈ 83 MB, most of it the meshes' bounding-volume hierarchies: 2 GiB keep about 25 scenes).
+pub const MAX_BYTES: u64 = 2 << 30;
+
+/// The first bytes of an entry: a format tag, then the CRC-32 and the length of the MJB bytes
+/// that follow (little endian).
+const MAGIC: &[u8; 8] = b"WBHMJB2\n";
+const HEADER: usize = MAGIC.len() + 4 + 8;
+/// A hash of this crate's source files, computed by `build.rs`.
+const SOURCE_HASH: &str = env!("WBHOLD_SIM_SOURCE_HASH");
+
+/// The folder of wbhold's caches, from the environment (see the module docs); `None`: off.
+pub fn cache_root() -> Option<PathBuf> {
+    match std::env::var_os("WBHOLD_CACHE") {
+        Some(v) if v.is_empty() || v == "off" => None,
+        Some(v) => Some(PathBuf::from(v)),
+        None => std::env::var_os("XDG_CACHE_HOME")
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from)
+            .or_else(|| {
+                std::env::var_os("HOME")
+                    .filter(|v| !v.is_empty())
+                    .map(|h| PathBuf::from(h).join(".cache"))
+            })
+            .map(|d| d.join("wbhold")),
+    }
+}
+
+/// Where a model came from.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum ModelOrigin {
+    /// Composed and compiled (the default of a model built by hand).
+    #[default]
+    Compiled,
+    /// Composed and compiled, then written to the cache.
+    CompiledAndCached,
+    /// Composed and compiled; writing it to the cache failed (the reason). The run is unaffected.
+    CompiledNotCached(String),
+    /// Loaded from the cache.
+    Cached,
+}
+
+/// The compiled-model cache: a folder, or off.
+#[derive(Debug, Clone)]
+pub struct ModelCache {
+    dir: Option<PathBuf>,
+}
+
+impl ModelCache {
+    /// The cache in the folder the environment names ([`cache_root`]`/models`).
+    pub fn from_env() -> ModelCache {
+        ModelCache {
+            dir: cache_root().map(|d| d.join("models")),
+        }
+    }
+
+    /// The cache in `dir`.
+    pub fn at(dir: impl Into<PathBuf>) -> ModelCache {
+        ModelCache {
+            dir: Some(dir.into()),
+        }
+    }
+
+    /// No cache: every build compiles.
+    pub fn off() -> ModelCache {
+        ModelCache { dir: None }
+    }
+
+    pub fn dir(&self) -> Option<&Path> {
+        self.dir.as_deref()
+    }
+
+    /// The entry name of a scene: the hex sha256 of what its compiled model depends on.
+    pub fn key(assets_root: &Path, desc: &SceneDesc, opts: &SceneOptions) -> String {
+        let root = assets_root
+            .canonicalize()
+            .unwrap_or_else(|_| assets_root.to_path_buf());
+        let mut h = Sha256::new();
+        h.update(b"wbhold compiled model v1\n");
+        h.update(format!("mujoco {}\n", crate::MUJOCO_VERSION));
+        h.update(format!("source {SOURCE_HASH}\n"));
+        h.update(Sha256::digest(crate::assets::MANIFEST.as_bytes()));
+        h.update(format!("\nassets {}\n", root.display()));
+        // Debug prints every f64 in its shortest exact form: distinct values, distinct keys.
+        h.update(format!("desc {desc:?}\nopts {opts:?}\n"));
+        hex(&h.finalize())
+    }
+
+    fn path(&self, key: &str) -> Option<PathBuf> {
+        self.dir.as_ref().map(|d| d.join(format!("{key}.mjb")))
+    }
+
+    /// The cached model of `key`, if there is an intact one.
+    pub fn load(&self, key: &str) -> Option<MjModel> {
+        let path = self.path(key)?;
+        let bytes = std::fs::read(&path).ok()?;
+        if bytes.len() <= HEADER || &bytes[..MAGIC.len()] != MAGIC {
+            return None;
+        }
+        let (head, payload) = bytes.split_at(HEADER);
+        let crc = u32::from_le_bytes(head[8..12].try_into().ok()?);
+        let len = u64::from_le_bytes(head[12..20].try_into().ok()?);
+        if len != payload.len() as u64 || crc32fast::hash(payload) != crc {
+            return None;
+        }
+        let model = MjModel::from_buffer(payload).ok()?;
+        // Recently used: the pruning keeps it.
+        if let Ok(f) = std::fs::File::options().write(true).open(&path) {
+            let _ = f.set_modified(SystemTime::now());
+        }
+        Some(model)
+    }
+
+    /// Writes `model` as the entry of `key` (atomically: a reader sees the whole entry or none),
+    /// then prunes the folder to [`MAX_BYTES`].
+    pub fn store(&self, key: &str, model: &MjModel) -> Result<(), SimError> {
+        let (Some(dir), Some(path)) = (self.dir.as_ref(), self.path(key)) else {
+            return Ok(());
+        };
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| SimError::Io { path, source }
+        };
+        std::fs::create_dir_all(dir).map_err(io(dir))?;
+        let mut payload = vec![0u8; model.size()];
+        model
+            .save_to_buffer(&mut payload)
+            .map_err(|e| SimError::Other(format!("saving the compiled model: {e}")))?;
+        // A name no other writer (thread or process) uses, renamed into place.
+        static SERIAL: AtomicU64 = AtomicU64::new(0);
+        let tmp = dir.join(format!(
+            ".{key}.{}.{}.tmp",
+            std::process::id(),
+            SERIAL.fetch_add(1, Ordering::Relaxed)
+        ));
+        let written = (|| {
+            let mut f = std::fs::File::create(&tmp)?;
+            f.write_all(MAGIC)?;
+            f.write_all(&crc32fast::hash(&payload).to_le_bytes())?;
+            f.write_all(&(payload.len() as u64).to_le_bytes())?;
+            f.write_all(&payload)?;
+            // No fsync: an entry a crash leaves damaged fails its checksum and is compiled again.
+            std::fs::rename(&tmp, &path)
+        })();
+        if let Err(source) = written {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(SimError::Io { path, source });
+        }
+        self.prune(dir);
+        Ok(())
+    }
+
+    /// Removes the least recently used entries until the rest fit in [`MAX_BYTES`].
+    fn prune(&self, dir: &Path) {
+        let Ok(read) = std::fs::read_dir(dir) else {
+            return;
+        };
+        let now = SystemTime::now();
+        let mut entries: Vec<(SystemTime, u64, PathBuf)> = Vec::new();
+        for e in read.filter_map(|e| e.ok()) {
+            let (path, Ok(meta)) = (e.path(), e.metadata()) else {
+                continue;
+            };
+            let Ok(modified) = meta.modified() else {
+                continue;
+            };
+            match path.extension().and_then(|x| x.to_str()) {
+                Some("mjb") => entries.push((modified, meta.len(), path)),
+                // A writer that died before its rename, an hour ago or more.
+                Some("tmp")
+                    if now
+                        .duration_since(modified)
+                        .is_ok_and(|d| d.as_secs() > 3600) =>
+                {
+                    let _ = std::fs::remove_file(path);
+                }
+                _ => {}
+            }
+        }
+        // Newest first: keep while they fit.
+        entries.sort_by_key(|e| std::cmp::Reverse(e.0));
+        let mut kept = 0u64;
+        for (_, len, path) in entries {
+            kept += len;
+            if kept > MAX_BYTES {
+                let _ = std::fs::remove_file(path);
+            }
+        }
+    }
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
