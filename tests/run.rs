@@ -61,7 +61,8 @@ fn same_task_and_seed_give_identical_simulated_results() {
 #[test]
 fn a_run_from_the_model_cache_writes_the_same_log_byte_for_byte() {
     // The first run compiles the scene and stores it in an empty cache, the second loads it from
-    // there, a third runs with the cache off: the three logs are the same bytes.
+    // there, a third runs with the cache off, a fourth compiles once with the touch zones from
+    // the cache: the four logs are the same bytes.
     let dir = common::scratch("model_cache");
     let cache = dir.join("cache");
     let task = common::task_path("hold_walk.toml");
@@ -92,13 +93,25 @@ fn a_run_from_the_model_cache_writes_the_same_log_byte_for_byte() {
     let (compiled, s1) = run("compiled", cache.as_os_str());
     let (cached, s2) = run("cached", cache.as_os_str());
     let (off, s3) = run("off", std::ffi::OsStr::new("off"));
+    // The models gone, the touch zones' boxes kept: one compile, sized from the cache.
+    std::fs::remove_dir_all(cache.join("models")).expect("the models folder");
+    assert_eq!(
+        std::fs::read_dir(cache.join("zones"))
+            .map(|d| d.count())
+            .unwrap_or(0),
+        1,
+        "one variant's touch zones kept"
+    );
+    let (zones, s4) = run("zones", cache.as_os_str());
     assert_eq!(s1["model"], "compiled");
     assert_eq!(s2["model"], "cache");
     assert_eq!(s3["model"], "compiled");
+    assert_eq!(s4["model"], "compiled");
     assert!(compiled == cached, "the cached model's log differs");
     assert!(compiled == off, "the log with the cache off differs");
+    assert!(compiled == zones, "the log with cached touch zones differs");
     let startup = |s: &serde_json::Value| s["startup_wall_s"].as_f64().expect("startup_wall_s");
-    for s in [&s1, &s2, &s3] {
+    for s in [&s1, &s2, &s3, &s4] {
         assert!(startup(s) > 0.0 && startup(s) < s["wall_time_s"].as_f64().unwrap());
     }
 }

@@ -1,7 +1,8 @@
-//! The on-disk cache of compiled models: start-up without MuJoCo's mesh processing.
+//! The on-disk caches: compiled models (start-up without MuJoCo's mesh processing) and each
+//! robot variant's touch-zone boxes (a new scene compiled once, not twice).
 //!
 //! Compiling the composed scene is most of a run's start-up (decoding the G1's meshes, their
-//! convex hulls and bounding-volume hierarchies: ≈ 1 s, twice for the touch zones' sizes), and
+//! convex hulls and bounding-volume hierarchies: ≈ 1 s), and
 //! the same task and seed always compose the same model. So a compiled model is kept as MuJoCo's
 //! own binary format (MJB, `mj_saveModel`), and a later build of the same scene loads it
 //! (`mj_loadModelBuffer`) instead of composing and compiling: the loaded model is the compiled
@@ -103,18 +104,12 @@ impl ModelCache {
 
     /// The entry name of a scene: the hex sha256 of what its compiled model depends on.
     pub fn key(assets_root: &Path, desc: &SceneDesc, opts: &SceneOptions) -> String {
-        let root = assets_root
-            .canonicalize()
-            .unwrap_or_else(|_| assets_root.to_path_buf());
-        let mut h = Sha256::new();
-        h.update(b"wbhold compiled model v1\n");
-        h.update(format!("mujoco {}\n", crate::MUJOCO_VERSION));
-        h.update(format!("source {SOURCE_HASH}\n"));
-        h.update(Sha256::digest(crate::assets::MANIFEST.as_bytes()));
-        h.update(format!("\nassets {}\n", root.display()));
         // Debug prints every f64 in its shortest exact form: distinct values, distinct keys.
-        h.update(format!("desc {desc:?}\nopts {opts:?}\n"));
-        hex(&h.finalize())
+        key_of(
+            "wbhold compiled model v1",
+            assets_root,
+            &format!("desc {desc:?}\nopts {opts:?}\n"),
+        )
     }
 
     fn path(&self, key: &str) -> Option<PathBuf> {
@@ -220,6 +215,143 @@ impl ModelCache {
     }
 }
 
+/// The hex sha256 of `what`, the MuJoCo version, this crate's source, the asset manifest, the
+/// asset folder and `rest`: a cache entry's name.
+fn key_of(what: &str, assets_root: &Path, rest: &str) -> String {
+    let root = assets_root
+        .canonicalize()
+        .unwrap_or_else(|_| assets_root.to_path_buf());
+    let mut h = Sha256::new();
+    h.update(format!("{what}\n"));
+    h.update(format!("mujoco {}\n", crate::MUJOCO_VERSION));
+    h.update(format!("source {SOURCE_HASH}\n"));
+    h.update(Sha256::digest(crate::assets::MANIFEST.as_bytes()));
+    h.update(format!("\nassets {}\n{rest}", root.display()));
+    hex(&h.finalize())
+}
+
 fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The touch zones' boxes of a robot variant (centre and half size in the body's frame, per
+/// sensor), kept in `zones/` of the cache folder: sizing them needs the compiled collision
+/// geometry, so without them a scene is compiled twice. One small file per variant, keyed like a
+/// model by the MuJoCo version, this crate's source, the asset manifest and folder.
+pub(crate) struct ZoneCache {
+    file: Option<PathBuf>,
+}
+
+/// A sized zone as the cache keeps it: sensor name, centre, half size.
+pub(crate) type ZoneBox = (String, [f64; 3], [f64; 3]);
+
+impl ZoneCache {
+    pub(crate) fn from_env(assets_root: &Path, robot: &str) -> ZoneCache {
+        let key = key_of(
+            "wbhold touch zones v1",
+            assets_root,
+            &format!("robot {robot}\n"),
+        );
+        ZoneCache {
+            file: cache_root().map(|d| d.join("zones").join(format!("{key}.tsv"))),
+        }
+    }
+
+    /// The boxes of exactly these sensors, in this order, if the file holds them.
+    pub(crate) fn load(&self, sensors: &[String]) -> Option<Vec<ZoneBox>> {
+        let text = std::fs::read_to_string(self.file.as_ref()?).ok()?;
+        let rows: Vec<ZoneBox> = text
+            .lines()
+            .map(|l| {
+                let f: Vec<&str> = l.split('\t').collect();
+                let [name, rest @ ..] = f.as_slice() else {
+                    return None;
+                };
+                let v: Vec<f64> = rest
+                    .iter()
+                    .map(|x| u64::from_str_radix(x, 16).ok().map(f64::from_bits))
+                    .collect::<Option<_>>()?;
+                let [c0, c1, c2, h0, h1, h2] = v.as_slice() else {
+                    return None;
+                };
+                Some((name.to_string(), [*c0, *c1, *c2], [*h0, *h1, *h2]))
+            })
+            .collect::<Option<_>>()?;
+        let same = rows.len() == sensors.len() && rows.iter().zip(sensors).all(|(r, s)| &r.0 == s);
+        same.then_some(rows)
+    }
+
+    /// Keeps the boxes (exact: every f64 as its bits), atomically; best effort.
+    pub(crate) fn store(&self, zones: &[ZoneBox]) {
+        let Some(file) = self.file.as_ref() else {
+            return;
+        };
+        let text: String = zones
+            .iter()
+            .map(|(name, c, h)| {
+                let bits: Vec<String> = c
+                    .iter()
+                    .chain(h)
+                    .map(|x| format!("{:016x}", x.to_bits()))
+                    .collect();
+                format!("{name}\t{}\n", bits.join("\t"))
+            })
+            .collect();
+        let tmp = file.with_extension(format!("{}.tmp", std::process::id()));
+        let ok = file
+            .parent()
+            .is_some_and(|d| std::fs::create_dir_all(d).is_ok())
+            && std::fs::write(&tmp, text).is_ok()
+            && std::fs::rename(&tmp, file).is_ok();
+        if !ok {
+            let _ = std::fs::remove_file(&tmp);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zone_boxes_round_trip_bit_for_bit_and_only_for_the_same_sensors() {
+        let dir = std::env::temp_dir().join(format!("wbhold-zones-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let cache = ZoneCache {
+            file: Some(dir.join("zones").join("v.tsv")),
+        };
+        let sensors = vec!["touch_a".to_string(), "touch_b".to_string()];
+        assert!(cache.load(&sensors).is_none(), "nothing stored yet");
+        let boxes = vec![
+            (
+                "touch_a".to_string(),
+                [0.1, -1e-17, 0.3],
+                [1.0 / 3.0, 0.02, 5e-324],
+            ),
+            (
+                "touch_b".to_string(),
+                [-0.0, 2.5, f64::MIN_POSITIVE],
+                [0.04, 0.05, 0.06],
+            ),
+        ];
+        cache.store(&boxes);
+        let back = cache.load(&sensors).expect("stored");
+        for (a, b) in boxes.iter().zip(&back) {
+            assert_eq!(a.0, b.0);
+            for (x, y) in a.1.iter().chain(&a.2).zip(b.1.iter().chain(&b.2)) {
+                assert_eq!(x.to_bits(), y.to_bits());
+            }
+        }
+        // Another variant's sensors, or another order: not these boxes.
+        assert!(cache.load(&sensors[..1]).is_none());
+        assert!(
+            cache
+                .load(&[sensors[1].clone(), sensors[0].clone()])
+                .is_none()
+        );
+        // A damaged file is no boxes.
+        std::fs::write(dir.join("zones").join("v.tsv"), "touch_a\t3ff0\tzz\n").unwrap();
+        assert!(cache.load(&sensors).is_none());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -4,6 +4,7 @@
 //! (2F-85, Allegro or none; the body's own rubber hand is dropped for a mounted one), pinch
 //! sites, torque-motor actuators with the G1's torque limits, touch sensors on site zones, a
 //! floor, the task's objects and static props.
+use crate::cache::ZoneCache;
 use crate::desc::{PropKind, SceneDesc, Shape, Side};
 use crate::g1::{G1_LEG_JOINTS, G1_UPPER_JOINTS};
 use crate::variant::{BodyDesc, Robot, touch_sensor};
@@ -102,6 +103,46 @@ pub fn compose_with(
     opts: SceneOptions,
 ) -> Result<MjSpec, SimError> {
     let robot = Robot::of(desc.body, desc.end_effectors);
+    // The touch zones are sized on the compiled robot: from the cache when this variant was
+    // sized before, else on a probe spec compiled for it (the scene's own spec is compiled once,
+    // so it gives the same model either way: tested by every fixture).
+    let sensors: Vec<String> = touch_zones(&robot).into_iter().map(|z| z.sensor).collect();
+    let cache = ZoneCache::from_env(
+        assets.root(),
+        &format!("{:?} {:?}", desc.body, desc.end_effectors),
+    );
+    let zones = match cache.load(&sensors) {
+        Some(boxes) => touch_zones(&robot)
+            .into_iter()
+            .zip(boxes)
+            .map(|(zone, (_, c, h))| (zone, c, h))
+            .collect(),
+        None => {
+            let mut probe = compose_base(
+                assets,
+                &SceneDesc {
+                    objects: Vec::new(),
+                    props: Vec::new(),
+                    ..desc.clone()
+                },
+            )?;
+            let model = compile(&mut probe)?;
+            let zones = size_touch_zones(&model, &robot)?;
+            let boxes: Vec<_> = zones
+                .iter()
+                .map(|(z, c, h)| (z.sensor.clone(), *c, *h))
+                .collect();
+            cache.store(&boxes);
+            zones
+        }
+    };
+    let mut spec = compose_base(assets, desc)?;
+    add_touch_sensors(&mut spec, zones)?;
+    compose_rest(spec, &robot, opts)
+}
+
+fn compose_base(assets: &Assets, desc: &SceneDesc) -> Result<MjSpec, SimError> {
+    let robot = Robot::of(desc.body, desc.end_effectors);
     let body_dir = assets.verified_dir(robot.body.dir)?;
     let mut spec = load_spec(&body_dir.join(robot.body.file))?;
     spec.set_modelname(&format!(
@@ -139,7 +180,10 @@ pub fn compose_with(
     add_floor_and_lights(&mut spec)?;
     add_objects(&mut spec, desc)?;
     add_props(&mut spec, desc)?;
-    add_touch_sensors(&mut spec, &robot)?;
+    Ok(spec)
+}
+
+fn compose_rest(mut spec: MjSpec, robot: &Robot, opts: SceneOptions) -> Result<MjSpec, SimError> {
     if let Some(kg) = opts.pinch_load_kg.filter(|kg| *kg > 0.0) {
         // A welded child body (the wrist links carry explicit inertials, so a geom's mass would
         // be ignored): a 3 cm solid sphere of the given mass.
@@ -147,7 +191,7 @@ pub fn compose_with(
         let i = 0.4 * kg * r * r;
         for side in Side::BOTH {
             let (s, side) = (side.index(), side.as_str());
-            let pinch = pinch_on_link(&robot, s);
+            let pinch = pinch_on_link(robot, s);
             let wrist = body_mut(&mut spec, &format!("{side}_{}", robot.body.hand_link))?;
             let load = wrist.add_body();
             load.with_pos(pinch).with_inertia([i, i, i]);
@@ -589,9 +633,12 @@ pub fn quat_rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
     ]
 }
 
-/// Sizes each touch zone from the compiled collision geometry, then adds its site and sensor.
-fn add_touch_sensors(spec: &mut MjSpec, robot: &Robot) -> Result<(), SimError> {
-    let model = compile(spec)?;
+/// A touch zone sized from the compiled collision geometry: centre and half size in its body's
+/// frame.
+type SizedZone = (TouchZone, [f64; 3], [f64; 3]);
+
+/// Sizes each touch zone from the compiled collision geometry.
+fn size_touch_zones(model: &MjModel, robot: &Robot) -> Result<Vec<SizedZone>, SimError> {
     let mut zones = Vec::new();
     for zone in touch_zones(robot) {
         let body = model
@@ -600,7 +647,7 @@ fn add_touch_sensors(spec: &mut MjSpec, robot: &Robot) -> Result<(), SimError> {
                 kind: "body",
                 name: zone.body.clone(),
             })?;
-        let (c, h) = body_collision_box(&model, body, zone.lateral).ok_or_else(|| {
+        let (c, h) = body_collision_box(model, body, zone.lateral).ok_or_else(|| {
             SimError::Other(format!(
                 "touch zone {}: body {} has no collision geometry",
                 zone.sensor, zone.body
@@ -608,7 +655,11 @@ fn add_touch_sensors(spec: &mut MjSpec, robot: &Robot) -> Result<(), SimError> {
         })?;
         zones.push((zone, c, h));
     }
-    drop(model);
+    Ok(zones)
+}
+
+/// Adds each sized touch zone's site and sensor.
+fn add_touch_sensors(spec: &mut MjSpec, zones: Vec<SizedZone>) -> Result<(), SimError> {
     for (zone, c, h) in zones {
         let site_name = format!("{}_site", zone.sensor);
         let body = body_mut(spec, &zone.body)?;
