@@ -206,15 +206,14 @@ fn save_stamps(known: &HashMap<PathBuf, Stamp>) {
         })
         .collect();
     rows.sort();
-    let tmp = file.with_extension(format!("{}.tmp", std::process::id()));
-    let ok = file
+    let _ = file
         .parent()
-        .is_some_and(|d| std::fs::create_dir_all(d).is_ok())
-        && std::fs::write(&tmp, rows.concat()).is_ok()
-        && std::fs::rename(&tmp, &file).is_ok();
-    if !ok {
-        let _ = std::fs::remove_file(&tmp);
-    }
+        .map_or(Ok(()), std::fs::create_dir_all)
+        .and_then(|()| {
+            crate::cache::write_atomically(&file, |f| {
+                std::io::Write::write_all(f, rows.concat().as_bytes())
+            })
+        });
 }
 
 /// Hex sha256 of a file.

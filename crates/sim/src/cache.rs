@@ -152,26 +152,14 @@ impl ModelCache {
         model
             .save_to_buffer(&mut payload)
             .map_err(|e| SimError::Other(format!("saving the compiled model: {e}")))?;
-        // A name no other writer (thread or process) uses, renamed into place.
-        static SERIAL: AtomicU64 = AtomicU64::new(0);
-        let tmp = dir.join(format!(
-            ".{key}.{}.{}.tmp",
-            std::process::id(),
-            SERIAL.fetch_add(1, Ordering::Relaxed)
-        ));
-        let written = (|| {
-            let mut f = std::fs::File::create(&tmp)?;
+        write_atomically(&path, |f| {
             f.write_all(MAGIC)?;
             f.write_all(&crc32fast::hash(&payload).to_le_bytes())?;
             f.write_all(&(payload.len() as u64).to_le_bytes())?;
-            f.write_all(&payload)?;
             // No fsync: an entry a crash leaves damaged fails its checksum and is compiled again.
-            std::fs::rename(&tmp, &path)
-        })();
-        if let Err(source) = written {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(SimError::Io { path, source });
-        }
+            f.write_all(&payload)
+        })
+        .map_err(io(&path))?;
         self.prune(dir);
         Ok(())
     }
@@ -232,6 +220,31 @@ fn key_of(what: &str, assets_root: &Path, rest: &str) -> String {
 
 fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Writes `path` through `write` into a temporary file beside it that no other writer (thread
+/// or process) uses, then renames it into place: a reader sees the old file, the whole new one,
+/// or none. The temporary file is removed when anything fails.
+pub(crate) fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    static SERIAL: AtomicU64 = AtomicU64::new(0);
+    let name = path
+        .file_name()
+        .map_or_else(|| "entry".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = path.with_file_name(format!(
+        ".{name}.{}.{}.tmp",
+        std::process::id(),
+        SERIAL.fetch_add(1, Ordering::Relaxed)
+    ));
+    let written = std::fs::File::create(&tmp)
+        .and_then(|mut f| write(&mut f))
+        .and_then(|()| std::fs::rename(&tmp, path));
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
 }
 
 /// The touch zones' boxes of a robot variant (centre and half size in the body's frame, per
@@ -297,15 +310,11 @@ impl ZoneCache {
                 format!("{name}\t{}\n", bits.join("\t"))
             })
             .collect();
-        let tmp = file.with_extension(format!("{}.tmp", std::process::id()));
-        let ok = file
+        // Best effort: without the file the next build sizes the zones again.
+        let _ = file
             .parent()
-            .is_some_and(|d| std::fs::create_dir_all(d).is_ok())
-            && std::fs::write(&tmp, text).is_ok()
-            && std::fs::rename(&tmp, file).is_ok();
-        if !ok {
-            let _ = std::fs::remove_file(&tmp);
-        }
+            .map_or(Ok(()), std::fs::create_dir_all)
+            .and_then(|()| write_atomically(file, |f| f.write_all(text.as_bytes())));
     }
 }
 

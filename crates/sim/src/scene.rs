@@ -106,13 +106,14 @@ pub fn compose_with(
     // The touch zones are sized on the compiled robot: from the cache when this variant was
     // sized before, else on a probe spec compiled for it (the scene's own spec is compiled once,
     // so it gives the same model either way: tested by every fixture).
-    let sensors: Vec<String> = touch_zones(&robot).into_iter().map(|z| z.sensor).collect();
+    let wanted = touch_zones(&robot);
+    let sensors: Vec<String> = wanted.iter().map(|z| z.sensor.clone()).collect();
     let cache = ZoneCache::from_env(
         assets.root(),
         &format!("{:?} {:?}", desc.body, desc.end_effectors),
     );
     let zones = match cache.load(&sensors) {
-        Some(boxes) => touch_zones(&robot)
+        Some(boxes) => wanted
             .into_iter()
             .zip(boxes)
             .map(|(zone, (_, c, h))| (zone, c, h))
