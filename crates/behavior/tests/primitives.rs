@@ -200,26 +200,29 @@ fn a_grasped_bottle_is_still_held_after_turning_and_walking_five_metres() {
 /// Grasps the scene's bottle with the left gripper, then turns the gripper `tilt` rad about the
 /// world's x axis (along its approach) at the pinch point: the bottle tilts with it, in the
 /// jaws.
-fn grasp_and_tilt(task: &wbhold_task::TaskFile, tilt: f64) -> Robot {
+/// The bottle grasped by the left gripper and lifted 10 cm.
+fn grasped(task: &wbhold_task::TaskFile) -> Robot {
     let mut world = common::settled(task, 500);
     let mut params = GraspParams::new("bottle", Side::Left, Strategy::Force);
     params.lift = 0.1;
     let stages = gripper_grasp(&mut world, &params).unwrap();
     let mut grasp = StageMachine::new(stages);
     assert_eq!(common::drive(&mut world, &mut grasp, 10.0), Status::Done);
-    let tilt_stage = Stage::Move {
-        name: "tilt",
+    world
+}
+
+/// Turns the left pinch frame in place to `turn(its world rotation)` (row-major) and settles.
+fn turn_pinch(world: &mut Robot, turn: fn(&[f64; 9]) -> [f64; 9]) {
+    let stage = Stage::Move {
+        name: "turn",
         side: Side::Left,
         keypoint: Box::new(move |r: &Robot| {
             let site = r.zone_site(Side::Left, ArmFrame::Pinch);
-            let (sn, cs) = tilt.sin_cos();
-            let about_x = [1.0, 0.0, 0.0, 0.0, cs, -sn, 0.0, sn, cs];
-            let rot = mat_mul(&about_x, &r.sim().site_xmat(site));
             Ok(Keypoint {
                 frame: ArmFrame::Pinch,
                 pose: wbhold_kin::Pose {
                     pos: r.sim().site_xpos(site),
-                    rot,
+                    rot: turn(&r.sim().site_xmat(site)),
                 },
                 orientation_cost: 1.0,
                 duration: 1.0,
@@ -229,8 +232,18 @@ fn grasp_and_tilt(task: &wbhold_task::TaskFile, tilt: f64) -> Robot {
         settle: 0.3,
         stop_when: None,
     };
-    let mut m = StageMachine::new(vec![tilt_stage]);
-    assert_eq!(common::drive(&mut world, &mut m, 5.0), Status::Done);
+    let mut m = StageMachine::new(vec![stage]);
+    assert_eq!(common::drive(world, &mut m, 5.0), Status::Done);
+}
+
+/// The bottle grasped, lifted and tilted 0.35 rad about the world's x axis.
+fn grasp_and_tilt(task: &wbhold_task::TaskFile) -> Robot {
+    let mut world = grasped(task);
+    turn_pinch(&mut world, |m| {
+        let (sn, cs) = 0.35f64.sin_cos();
+        let about_x = [1.0, 0.0, 0.0, 0.0, cs, -sn, 0.0, sn, cs];
+        mat_mul(&about_x, m)
+    });
     world
 }
 
@@ -239,7 +252,7 @@ fn a_bottle_tilted_in_the_jaws_is_set_down_upright_when_the_place_levels_it() {
     let task = wbhold_task::parse_task_str(SCENE, std::path::Path::new("grasp.toml")).unwrap();
     let mut ends = Vec::new();
     for level in [false, true] {
-        let mut world = grasp_and_tilt(&task, 0.35);
+        let mut world = grasp_and_tilt(&task);
         let body = world.objects()[0].body;
         let held = tilt_deg(world.sim().xquat(body));
         assert!(held > 12.0, "the bottle tilts {held:.1}° in the jaws");
@@ -274,5 +287,53 @@ fn a_bottle_tilted_in_the_jaws_is_set_down_upright_when_the_place_levels_it() {
         "set down tilted it ends {:.3} m off, levelled {:.3} m",
         plain.2,
         levelled.2
+    );
+}
+
+/// The bottle's z axis in the left pinch frame.
+fn axis_in_pinch(r: &Robot, body: usize) -> [f64; 3] {
+    let m = r.sim().site_xmat(r.zone_site(Side::Left, ArmFrame::Pinch));
+    let up = wbhold_kin::frames::quat_z_axis(r.sim().xquat(body));
+    // Rᵀ up: the frame's axes are R's columns.
+    std::array::from_fn(|c| m[c] * up[0] + m[3 + c] * up[1] + m[6 + c] * up[2])
+}
+
+#[test]
+fn a_gripped_bottle_turns_with_the_gripper_about_the_pads_axis() {
+    // Between two flat pads a bottle could pivot like a hinge about the axis through them:
+    // the pads' contacts resist it with torsional friction (`wbhold_sim::GRIP_CONDIM`).
+    let task = wbhold_task::parse_task_str(SCENE, std::path::Path::new("grasp.toml")).unwrap();
+    let mut world = grasped(&task);
+    let body = world.objects()[0].body;
+    let before = axis_in_pinch(&world, body);
+    // 0.3 rad about the axis the fingers close along (the pinch frame's y).
+    turn_pinch(&mut world, |m| {
+        let a = [m[1], m[4], m[7]];
+        let (s, c) = 0.3f64.sin_cos();
+        let k = 1.0 - c;
+        let about_a = [
+            c + a[0] * a[0] * k,
+            a[0] * a[1] * k - a[2] * s,
+            a[0] * a[2] * k + a[1] * s,
+            a[1] * a[0] * k + a[2] * s,
+            c + a[1] * a[1] * k,
+            a[1] * a[2] * k - a[0] * s,
+            a[2] * a[0] * k - a[1] * s,
+            a[2] * a[1] * k + a[0] * s,
+            c + a[2] * a[2] * k,
+        ];
+        mat_mul(&about_a, m)
+    });
+    assert!(
+        check_gripper_hold(&world, Side::Left, body).is_ok(),
+        "still held"
+    );
+    let after = axis_in_pinch(&world, body);
+    let dot: f64 = (0..3).map(|k| before[k] * after[k]).sum();
+    let pivot = dot.clamp(-1.0, 1.0).acos().to_degrees();
+    eprintln!("pivot in the jaws {pivot:.1}° as the gripper turned 17.2°");
+    assert!(
+        pivot < 3.0,
+        "the bottle pivoted {pivot:.1}° in the jaws as the gripper turned 17.2°"
     );
 }

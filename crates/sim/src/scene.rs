@@ -7,7 +7,7 @@
 use crate::cache::ZoneCache;
 use crate::desc::{PropKind, SceneDesc, Shape, Side};
 use crate::g1::{G1_LEG_JOINTS, G1_UPPER_JOINTS};
-use crate::variant::{BodyDesc, Robot, touch_sensor};
+use crate::variant::{BodyDesc, GRIP_CONDIM, Robot, touch_sensor};
 use crate::{Assets, SimError};
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_editing::{MjsBody, MjsSite};
@@ -321,6 +321,14 @@ fn mount_hand(
                     e,
                 )
             })?;
+    }
+    for pad in hand.pad_geoms {
+        let name = hand.name(side, pad);
+        let geom = spec.geom_mut(&name).ok_or_else(|| SimError::MissingName {
+            kind: "geom",
+            name: name.clone(),
+        })?;
+        geom.set_condim(GRIP_CONDIM);
     }
     let link = body_mut(spec, &link_name)?;
     let site = link.add_site();

@@ -46,6 +46,15 @@ pub struct BodyDesc {
     pub extra_sites: &'static [(&'static str, &'static str, [f64; 3])],
 }
 
+/// Contact dimension of a hand's [`HandDesc::pad_geoms`]: sliding and torsional friction.
+/// menagerie's 2F-85 pads are boxes with `priority="1"`, so a pad contact takes the pad's
+/// dimension, 3 (no torsional friction), whatever the object's: a bottle held between the two
+/// flat pads then pivots about their axis like a hinge (on `tasks/three.toml`'s seed 12 the
+/// gripper turned 7.7° to level it and the bottle stayed at 7.5°, at 20 N and at 48 N alike),
+/// where silicone pads pressed on a bottle resist the turn. With 4 the pad's own friction
+/// applies, its torsional coefficient MuJoCo's default (0.005 m, a 5 mm contact patch).
+pub const GRIP_CONDIM: i32 = 4;
+
 /// An end-effector.
 #[derive(Debug, PartialEq)]
 pub struct HandDesc {
@@ -80,6 +89,10 @@ pub struct HandDesc {
     /// After a release the hand backs off this far along its approach and up (m), before the
     /// arm goes home.
     pub retract: [f64; 2],
+    /// The geoms (without side and prefix) that a gripped object rests on and whose contacts
+    /// the hand's file gives a higher priority than the object's, so that theirs decide the
+    /// contact's dimension: composition sets them to [`GRIP_CONDIM`] (see there).
+    pub pad_geoms: &'static [&'static str],
 }
 
 impl HandDesc {
@@ -217,6 +230,7 @@ pub static ROBOTIQ_2F85: HandDesc = HandDesc {
     // The jaws clear the object well before they are fully open.
     release_time: 1.2,
     retract: [0.04, 0.06],
+    pad_geoms: &["left_pad1", "left_pad2", "right_pad1", "right_pad2"],
 };
 
 /// Wonik Allegro (menagerie). In the hand's file the fingers reach along +x and flex toward +z
@@ -281,6 +295,7 @@ pub static ALLEGRO: HandDesc = HandDesc {
     release_time: 1.8,
     // The fingers reach 10 cm sideways: clear the object before the arm swings home.
     retract: [0.12, 0.06],
+    pad_geoms: &[],
 };
 
 /// No end-effector: the body's own passive hand stays; the "pinch" point is 5 cm beyond the
@@ -303,6 +318,7 @@ pub static NO_HAND: HandDesc = HandDesc {
     pinch_posture: &[],
     release_time: 0.0,
     retract: [0.04, 0.06],
+    pad_geoms: &[],
 };
 
 #[cfg(test)]
