@@ -206,14 +206,9 @@ fn save_stamps(known: &HashMap<PathBuf, Stamp>) {
         })
         .collect();
     rows.sort();
-    let _ = file
-        .parent()
-        .map_or(Ok(()), std::fs::create_dir_all)
-        .and_then(|()| {
-            crate::cache::write_atomically(&file, |f| {
-                std::io::Write::write_all(f, rows.concat().as_bytes())
-            })
-        });
+    let _ = crate::cache::write_atomically(&file, |f| {
+        std::io::Write::write_all(f, rows.concat().as_bytes())
+    });
 }
 
 /// Hex sha256 of a file.

@@ -222,9 +222,9 @@ fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// Writes `path` through `write` into a temporary file beside it that no other writer (thread
-/// or process) uses, then renames it into place: a reader sees the old file, the whole new one,
-/// or none. The temporary file is removed when anything fails.
+/// Writes `path` (its folder created if need be) through `write` into a temporary file beside it
+/// that no other writer (thread or process) uses, then renames it into place: a reader sees the
+/// old file, the whole new one, or none. The temporary file is removed when anything fails.
 pub(crate) fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
@@ -238,6 +238,9 @@ pub(crate) fn write_atomically(
         std::process::id(),
         SERIAL.fetch_add(1, Ordering::Relaxed)
     ));
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
     let written = std::fs::File::create(&tmp)
         .and_then(|mut f| write(&mut f))
         .and_then(|()| std::fs::rename(&tmp, path));
@@ -311,10 +314,7 @@ impl ZoneCache {
             })
             .collect();
         // Best effort: without the file the next build sizes the zones again.
-        let _ = file
-            .parent()
-            .map_or(Ok(()), std::fs::create_dir_all)
-            .and_then(|()| write_atomically(file, |f| f.write_all(text.as_bytes())));
+        let _ = write_atomically(file, |f| f.write_all(text.as_bytes()));
     }
 }
 

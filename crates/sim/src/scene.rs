@@ -121,6 +121,7 @@ pub fn compose_with(
         None => {
             let mut probe = compose_base(
                 assets,
+                &robot,
                 &SceneDesc {
                     objects: Vec::new(),
                     props: Vec::new(),
@@ -128,7 +129,7 @@ pub fn compose_with(
                 },
             )?;
             let model = compile(&mut probe)?;
-            let zones = size_touch_zones(&model, &robot)?;
+            let zones = size_touch_zones(&model, wanted)?;
             let boxes: Vec<_> = zones
                 .iter()
                 .map(|(z, c, h)| (z.sensor.clone(), *c, *h))
@@ -137,13 +138,12 @@ pub fn compose_with(
             zones
         }
     };
-    let mut spec = compose_base(assets, desc)?;
+    let mut spec = compose_base(assets, &robot, desc)?;
     add_touch_sensors(&mut spec, zones)?;
     compose_rest(spec, &robot, opts)
 }
 
-fn compose_base(assets: &Assets, desc: &SceneDesc) -> Result<MjSpec, SimError> {
-    let robot = Robot::of(desc.body, desc.end_effectors);
+fn compose_base(assets: &Assets, robot: &Robot, desc: &SceneDesc) -> Result<MjSpec, SimError> {
     let body_dir = assets.verified_dir(robot.body.dir)?;
     let mut spec = load_spec(&body_dir.join(robot.body.file))?;
     spec.set_modelname(&format!(
@@ -175,7 +175,7 @@ fn compose_base(assets: &Assets, desc: &SceneDesc) -> Result<MjSpec, SimError> {
     }
     for side in Side::BOTH {
         let (s, side) = (side.index(), side.as_str());
-        mount_hand(assets, &mut spec, &robot, s, side)?;
+        mount_hand(assets, &mut spec, robot, s, side)?;
     }
     motorize_g1(&mut spec)?;
     add_floor_and_lights(&mut spec)?;
@@ -647,9 +647,9 @@ pub fn quat_rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
 type SizedZone = (TouchZone, [f64; 3], [f64; 3]);
 
 /// Sizes each touch zone from the compiled collision geometry.
-fn size_touch_zones(model: &MjModel, robot: &Robot) -> Result<Vec<SizedZone>, SimError> {
+fn size_touch_zones(model: &MjModel, wanted: Vec<TouchZone>) -> Result<Vec<SizedZone>, SimError> {
     let mut zones = Vec::new();
-    for zone in touch_zones(robot) {
+    for zone in wanted {
         let body = model
             .name_to_id(MjtObjBase::mjOBJ_BODY, &zone.body)
             .ok_or_else(|| SimError::MissingName {
