@@ -306,23 +306,12 @@ fn a_gripped_bottle_turns_with_the_gripper_about_the_pads_axis() {
     let mut world = grasped(&task);
     let body = world.objects()[0].body;
     let before = axis_in_pinch(&world, body);
-    // 0.3 rad about the axis the fingers close along (the pinch frame's y).
+    // 0.3 rad about the axis the fingers close along (the pinch frame's y; the quaternion holds
+    // half the angle).
     turn_pinch(&mut world, |m| {
-        let a = [m[1], m[4], m[7]];
-        let (s, c) = 0.3f64.sin_cos();
-        let k = 1.0 - c;
-        let about_a = [
-            c + a[0] * a[0] * k,
-            a[0] * a[1] * k - a[2] * s,
-            a[0] * a[2] * k + a[1] * s,
-            a[1] * a[0] * k + a[2] * s,
-            c + a[1] * a[1] * k,
-            a[1] * a[2] * k - a[0] * s,
-            a[2] * a[0] * k - a[1] * s,
-            a[2] * a[1] * k + a[0] * s,
-            c + a[2] * a[2] * k,
-        ];
-        mat_mul(&about_a, m)
+        let (s, c) = 0.15f64.sin_cos();
+        let about_y = wbhold_kin::mat_from_quat([c, m[1] * s, m[4] * s, m[7] * s]);
+        mat_mul(&about_y, m)
     });
     assert!(
         check_gripper_hold(&world, Side::Left, body).is_ok(),
