@@ -6,7 +6,7 @@
 //! planned, a move lives in the torso's frame (see [`wbhold_robot::ArmDriver`]).
 use crate::failure::{Failure, FailureKind};
 use wbhold_control::{AdmittanceParams, GripMode};
-use wbhold_robot::{ArmFrame, Keypoint, Robot};
+use wbhold_robot::{ArmFrame, Follow, Keypoint, Robot};
 use wbhold_sim::Side;
 
 /// A move whose pinch point ends further than this from its reference (m) is blocked.
@@ -32,7 +32,8 @@ pub enum Stage {
     /// Move an arm frame to a keypoint computed now; done when the move has ended and the
     /// arm has had `settle` s to catch up. With `stop_when`, the move is cut (the arm holds
     /// where its reference is) as soon as the condition holds; if it never does the stage fails
-    /// with the given failure.
+    /// with the given failure. With `follow`, the target stays still in the world while the
+    /// torso sways (see [`Follow`]).
     Move {
         name: &'static str,
         side: Side,
@@ -40,6 +41,7 @@ pub enum Stage {
         tolerance: f64,
         settle: f64,
         stop_when: Option<(Condition, Failure)>,
+        follow: Option<Follow>,
     },
     /// Move an arm's joints to a pose computed now (joint space, minimum jerk) over
     /// `duration` s. With `stop_when`, the move is cut (the arm holds where its reference is)
@@ -161,12 +163,15 @@ fn start_stage(stage: &mut Stage, robot: &mut Robot) -> Result<(), Failure> {
             side,
             keypoint,
             tolerance,
+            follow,
             ..
         } => {
             let kp = keypoint(robot)?;
-            robot
-                .move_arm(*side, &kp, *tolerance)
-                .map_err(|e| Failure::from(e).in_stage(name))
+            match follow {
+                Some(f) => robot.move_arm_following(*side, &kp, *tolerance, *f),
+                None => robot.move_arm(*side, &kp, *tolerance),
+            }
+            .map_err(|e| Failure::from(e).in_stage(name))
         }
         Stage::Joints {
             side, q, duration, ..

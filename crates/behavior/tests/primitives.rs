@@ -215,6 +215,7 @@ fn grasped(task: &wbhold_task::TaskFile) -> Robot {
 fn turn_pinch(world: &mut Robot, turn: fn(&[f64; 9]) -> [f64; 9]) {
     let stage = Stage::Move {
         name: "turn",
+        follow: None,
         side: Side::Left,
         keypoint: Box::new(move |r: &Robot| {
             let site = r.zone_site(Side::Left, ArmFrame::Pinch);

@@ -12,6 +12,13 @@
 //! body point along a contact normal; the offset is mapped to the joints through the IK's
 //! linearisation at the hold pose (Δq = ∂q/∂x · x, found by IK for a 1 cm offset), so the hot
 //! path is a few multiply-adds per tick and q̇ = ∂q/∂x · ẋ, q̈ = ∂q/∂x · ẍ stay consistent.
+//!
+//! A move may instead keep its target still in the world ([`Follow`]): beside something that
+//! stays put while the torso sways (a box on a shelf beside a robot stepping in place), a plan
+//! fixed in the torso's frame comes down where the box *was*. Such a move adds, each tick, the
+//! target's displacement in the torso's frame since the move started, mapped to the joints
+//! through the IK's linearisation at the move's end pose (Δq = ∂q/∂p · Δp, three 1 cm IK
+//! offsets found at planning) — again a few multiply-adds per tick.
 use crate::RobotError;
 use crate::frame::{ArmFrame, SensorSum};
 use crate::index::Zone;
@@ -20,6 +27,7 @@ use wbhold_control::{Admittance, AdmittanceParams, UpperBodyController};
 use wbhold_kin::frames::{distance, slerp_rot};
 use wbhold_kin::{
     Configuration, ConfigurationLimit, ConvergeOptions, Frame, FrameTask, IkStack, Pose,
+    mat_from_quat,
 };
 use wbhold_sim::{Side, Sim};
 
@@ -89,6 +97,61 @@ pub struct Keypoint {
     pub duration: f64,
 }
 
+/// A move that keeps its target still in the world while the torso sways: the plan is made in
+/// the torso's frame, and each tick the target's displacement in that frame since the move
+/// started is added (a box on a shelf beside a robot stepping in place stays where it is; a
+/// plan fixed on the body would come down where the box *was*). The world, not the object, is
+/// followed: an object the arm pushes is not chased.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Follow {
+    /// A world direction (unit) along which the torso's sway is not followed (e.g. a push's
+    /// direction, whose stop condition decides where it ends).
+    pub across: Option<[f64; 3]>,
+}
+
+/// A running [`Follow`]: the target (world) and where it was in the torso's frame when the move
+/// started, and the joints' linearisation at the move's end pose.
+#[derive(Debug, Clone, Copy)]
+struct Following {
+    across: Option<[f64; 3]>,
+    /// The target's world position.
+    target: [f64; 3],
+    /// The target in the torso's frame at the start.
+    start: [f64; 3],
+    /// The torso's world rotation at the start (row-major).
+    rot0: [f64; 9],
+    /// ∂q/∂p: joints per metre of the frame's offset along world x, y, z (at the start's
+    /// torso pose).
+    dqdp: [[f64; 7]; 3],
+}
+
+/// A world point `p` in the frame of body `root` (row-major world rotation `r`).
+fn in_frame(sim: &Sim, root: usize, r: &[f64; 9], p: [f64; 3]) -> [f64; 3] {
+    let o = sim.xpos(root);
+    let d = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
+    std::array::from_fn(|i| r[i] * d[0] + r[3 + i] * d[1] + r[6 + i] * d[2])
+}
+
+impl Following {
+    /// The target's displacement in the torso's frame since the start, as a world offset at
+    /// the start's torso pose (the component along `across` removed).
+    fn offset(&self, sim: &Sim, torso: usize) -> [f64; 3] {
+        let r = mat_from_quat(sim.xquat(torso));
+        let p = in_frame(sim, torso, &r, self.target);
+        let d: [f64; 3] = std::array::from_fn(|i| p[i] - self.start[i]);
+        let r0 = &self.rot0;
+        let mut w: [f64; 3] =
+            std::array::from_fn(|i| r0[3 * i] * d[0] + r0[3 * i + 1] * d[1] + r0[3 * i + 2] * d[2]);
+        if let Some(n) = self.across {
+            let a = w[0] * n[0] + w[1] * n[1] + w[2] * n[2];
+            for (wk, nk) in w.iter_mut().zip(n) {
+                *wk -= a * nk;
+            }
+        }
+        w
+    }
+}
+
 #[derive(Debug, Clone)]
 enum Motion {
     Hold,
@@ -96,6 +159,7 @@ enum Motion {
         spline: JointSpline,
         t0: f64,
         duration: f64,
+        follow: Option<Following>,
     },
     Press {
         q0: [f64; 7],
@@ -108,6 +172,8 @@ enum Motion {
 /// The references of one arm.
 pub struct ArmDriver {
     side: Side,
+    /// The torso's body id: the arm chain's root, whose frame a planned move lives in.
+    torso: usize,
     /// Controller index of each arm joint.
     map: [usize; 7],
     cfg: Configuration,
@@ -139,6 +205,7 @@ impl ArmDriver {
         upper: &UpperBodyController,
         side: Side,
         zones: [Zone; 4],
+        torso: usize,
     ) -> Result<ArmDriver, RobotError> {
         let names = arm_joints(side);
         let err = |e| RobotError::ik("arm IK set-up", e);
@@ -161,6 +228,7 @@ impl ArmDriver {
         let limit = roll_limit(&cfg, side, SHOULDER_ROLL_CLEARANCE).map_err(err)?;
         Ok(ArmDriver {
             side,
+            torso,
             map,
             cfg,
             frames,
@@ -297,7 +365,8 @@ impl ArmDriver {
     }
 
     /// Plans a straight-line move of a frame to a keypoint, starting at time `t`. Fails (and
-    /// leaves the arm where it is) if the keypoint is out of reach within `tolerance` (m).
+    /// leaves the arm where it is) if the keypoint is out of reach within `tolerance` (m). With
+    /// `follow`, the move follows an object (see [`Follow`]).
     pub fn move_to(
         &mut self,
         sim: &Sim,
@@ -305,6 +374,7 @@ impl ArmDriver {
         kp: &Keypoint,
         tolerance: f64,
         t: f64,
+        follow: Option<Follow>,
     ) -> Result<(), PlanError> {
         let start = self.reference_pose(sim, upper, kp.frame)?;
         let q0 = self.reference(upper);
@@ -328,12 +398,55 @@ impl ArmDriver {
                 orientation: last.1,
             });
         }
+        let follow = match follow {
+            Some(spec) => Some(self.following(sim, kp, spec)?),
+            None => None,
+        };
         self.motion = Motion::Move {
             spline: JointSpline::new(points, 1.0 / n as f64, true),
             t0: t,
             duration: kp.duration.max(0.05),
+            follow,
         };
         Ok(())
+    }
+
+    /// Linearises the joints at the end pose just solved (the configuration holds it) for a
+    /// following move: IK for a 1 cm offset of the frame along each world axis.
+    fn following(
+        &mut self,
+        sim: &Sim,
+        kp: &Keypoint,
+        spec: Follow,
+    ) -> Result<Following, PlanError> {
+        const H: f64 = 0.01;
+        let end = self.cfg.pose(self.frame(kp.frame));
+        let q_end = self.cfg.joint_positions_vec();
+        self.stack.posture.set_target(&q_end).map_err(ik_err)?;
+        let mut dqdp = [[0.0; 7]; 3];
+        for (k, col) in dqdp.iter_mut().enumerate() {
+            self.cfg.set_joint_positions(&q_end).map_err(ik_err)?;
+            let mut pos = end.pos;
+            pos[k] += H;
+            // At the edge of reach the offset is reached in part: the part that is, is followed.
+            self.solve(
+                kp.frame,
+                Pose { pos, rot: end.rot },
+                kp.orientation_cost,
+                100,
+            )?;
+            let q1 = self.cfg.joint_positions_vec();
+            *col = std::array::from_fn(|i| (q1[i] - q_end[i]) / H);
+        }
+        self.cfg.set_joint_positions(&q_end).map_err(ik_err)?;
+        let rot0 = mat_from_quat(sim.xquat(self.torso));
+        Ok(Following {
+            across: spec.across,
+            target: kp.pose.pos,
+            start: in_frame(sim, self.torso, &rot0, kp.pose.pos),
+            rot0,
+            dqdp,
+        })
     }
 
     /// Whether a keypoint can be reached from the arm's current reference (a dry run of the
@@ -371,6 +484,7 @@ impl ArmDriver {
             spline: JointSpline::new(vec![q0.to_vec(), q.to_vec()], 1.0, true),
             t0: t,
             duration: duration.max(0.05),
+            follow: None,
         };
     }
 
@@ -519,6 +633,7 @@ impl ArmDriver {
                 spline,
                 t0,
                 duration,
+                follow,
             } => {
                 let s = min_jerk(t - *t0, *duration);
                 spline.eval(s.s, &mut self.q, &mut self.qd, &mut self.qdd);
@@ -526,6 +641,13 @@ impl ArmDriver {
                     let (v, a) = (self.qd[i], self.qdd[i]);
                     self.qd[i] = v * s.ds;
                     self.qdd[i] = a * s.ds * s.ds + v * s.dds;
+                }
+                if let Some(f) = follow {
+                    let w = f.offset(sim, self.torso);
+                    for i in 0..7 {
+                        self.q[i] +=
+                            f.dqdp[0][i] * w[0] + f.dqdp[1][i] * w[1] + f.dqdp[2][i] * w[2];
+                    }
                 }
                 if t >= *t0 + *duration {
                     self.motion = Motion::Hold;

@@ -26,6 +26,8 @@ pub struct Zone {
 #[derive(Debug, Clone)]
 pub struct ModelIndex {
     pub pelvis: usize,
+    /// The torso body (`torso_link`): the arms' root.
+    pub torso_body: usize,
     /// The floating base's first velocity address (linear velocity, world frame).
     pub base_dof: usize,
     /// Shoulder (pitch link) body of each arm.
@@ -87,6 +89,7 @@ impl ModelIndex {
         };
         Ok(ModelIndex {
             pelvis: sim.body_id("pelvis")?,
+            torso_body: sim.body_id("torso_link")?,
             base_dof: sim.joint("floating_base_joint")?.dof,
             shoulders: [
                 sim.body_id("left_shoulder_pitch_link")?,

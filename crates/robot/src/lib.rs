@@ -24,7 +24,8 @@ mod robot;
 mod waist;
 
 pub use arm::{
-    ArmDriver, Contact, Keypoint, PRESS_FILTER_S, PlanError, SHOULDER_ROLL_CLEARANCE, arm_joints,
+    ArmDriver, Contact, Follow, Keypoint, PRESS_FILTER_S, PlanError, SHOULDER_ROLL_CLEARANCE,
+    arm_joints,
 };
 pub use error::RobotError;
 pub use frame::{ArmFrame, SensorSum};

@@ -1,6 +1,6 @@
 //! The robot: one simulation and everything that commands it, ticked at 1 kHz.
 use crate::RobotError;
-use crate::arm::{ArmDriver, Contact, Keypoint, PlanError, SHOULDER_ROLL_CLEARANCE};
+use crate::arm::{ArmDriver, Contact, Follow, Keypoint, PlanError, SHOULDER_ROLL_CLEARANCE};
 use crate::frame::ArmFrame;
 use crate::helper::Helper;
 use crate::index::{ModelIndex, Object};
@@ -112,7 +112,7 @@ impl Robot {
         let index = ModelIndex::new(&sim, &task.objects)?;
         let arm = |side| {
             let zones = ArmFrame::ALL.map(|f| index.zone(side, f));
-            ArmDriver::new(&sim, &control.upper, side, zones)
+            ArmDriver::new(&sim, &control.upper, side, zones, index.torso_body)
         };
         let arms = [arm(Side::Left)?, arm(Side::Right)?];
         let waist = WaistDriver::new(&control.upper)?;
@@ -321,7 +321,26 @@ impl Robot {
     /// Plans a straight-line move of an arm frame to a keypoint, starting now.
     pub fn move_arm(&mut self, side: Side, kp: &Keypoint, tolerance: f64) -> Result<(), PlanError> {
         let t = self.sim.time();
-        self.arms[side.index()].move_to(&self.sim, &self.control.upper, kp, tolerance, t)
+        self.arms[side.index()].move_to(&self.sim, &self.control.upper, kp, tolerance, t, None)
+    }
+
+    /// [`Self::move_arm`], following an object while the move runs (see [`Follow`]).
+    pub fn move_arm_following(
+        &mut self,
+        side: Side,
+        kp: &Keypoint,
+        tolerance: f64,
+        follow: Follow,
+    ) -> Result<(), PlanError> {
+        let t = self.sim.time();
+        self.arms[side.index()].move_to(
+            &self.sim,
+            &self.control.upper,
+            kp,
+            tolerance,
+            t,
+            Some(follow),
+        )
     }
 
     /// Whether an arm reaches a keypoint from its reference (nothing moves).

@@ -6,7 +6,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use wbhold_control::{AdmittanceParams, GripMode};
 use wbhold_kin::frames::rot_z;
-use wbhold_robot::{ArmFrame, Keypoint, Robot};
+use wbhold_robot::{ArmFrame, Follow, Keypoint, Robot};
 use wbhold_sim::Side;
 
 struct Counting;
@@ -142,6 +142,26 @@ fn the_tick_allocates_nothing_with_moves_grips_and_presses() {
         closed_by > 0.02,
         "the right gripper's pads closed by only {:.1} mm",
         closed_by * 1e3
+    );
+
+    // A move that keeps its target still in the world while the waist pitches back: the
+    // correction each tick is a few multiply-adds too.
+    let back = Keypoint {
+        pose: wbhold_kin::Pose {
+            pos: start,
+            rot: rot_z(0.0),
+        },
+        ..kp
+    };
+    world
+        .move_arm_following(Side::Left, &back, 0.01, Follow { across: None })
+        .unwrap();
+    world.move_waist([0.0, 0.0, 0.0], 0.5);
+    assert_eq!(ticks_allocating(&mut world, 600), 0, "moving, following");
+    let off = wbhold_kin::frames::distance(pinch(&world), start);
+    assert!(
+        off < 0.02,
+        "the following move ends {off:.3} m from its target"
     );
 
     world

@@ -3,7 +3,7 @@
 //! the standing controller and the walking policy.
 mod common;
 use wbhold_kin::frames::{distance, rot_z};
-use wbhold_robot::{ArmFrame, Keypoint, Robot, arm_joints};
+use wbhold_robot::{ArmFrame, Follow, Keypoint, Robot, arm_joints};
 use wbhold_sim::Side;
 use wbhold_task::PolicyName;
 
@@ -86,6 +86,70 @@ fn an_arm_move_changes_only_that_arms_references() {
     assert!((moved - 0.0866).abs() < 0.02, "moved {moved:.3} m");
     let lag = r.tracking_error(Side::Left, ArmFrame::Pinch).unwrap();
     assert!(lag < 0.01, "{lag:.3} m behind its reference");
+}
+
+/// Where the left pinch point ends (world) after a 5 cm move up, out and forward while the
+/// waist turns 0.2 rad: plain (`None`) or keeping the target still in the world.
+fn move_while_the_torso_turns(follow: Option<Follow>) -> ([f64; 3], [f64; 3]) {
+    let mut r = robot(CUBE_SCENE);
+    for _ in 0..1000 {
+        r.tick().unwrap();
+    }
+    let p0 = r.sim().site_xpos(r.zone_site(Side::Left, ArmFrame::Pinch));
+    let kp = Keypoint {
+        frame: ArmFrame::Pinch,
+        pose: wbhold_kin::Pose {
+            pos: [p0[0] + 0.05, p0[1] + 0.05, p0[2] + 0.05],
+            rot: rot_z(0.0),
+        },
+        orientation_cost: 0.0,
+        duration: 0.8,
+    };
+    match follow {
+        Some(f) => r.move_arm_following(Side::Left, &kp, 0.01, f),
+        None => r.move_arm(Side::Left, &kp, 0.01),
+    }
+    .expect("reachable");
+    r.move_waist([0.2, 0.0, 0.0], 0.6);
+    for _ in 0..1500 {
+        r.tick().unwrap();
+    }
+    let p = r.sim().site_xpos(r.zone_site(Side::Left, ArmFrame::Pinch));
+    (p, kp.pose.pos)
+}
+
+#[test]
+fn a_following_move_keeps_its_target_still_in_the_world_while_the_torso_turns() {
+    // Planned in the torso's frame, the move turns with the waist.
+    let (p, target) = move_while_the_torso_turns(None);
+    let miss: [f64; 3] = std::array::from_fn(|k| p[k] - target[k]);
+    let plain = distance(p, target);
+    assert!(
+        plain > 0.04,
+        "the plain move ends {plain:.3} m from the target"
+    );
+    // Following, it ends near the target (the correction is linearised at the end pose: the
+    // 0.2 rad turn moves the target ≈ 10 cm in the torso's frame).
+    let (p, _) = move_while_the_torso_turns(Some(Follow { across: None }));
+    let followed = distance(p, target);
+    assert!(
+        followed < 0.02 && followed < 0.2 * plain,
+        "the following move ends {followed:.3} m from the target (plain: {plain:.3} m)"
+    );
+    // Not followed along `across`: the miss stays along it and only along it.
+    let n: [f64; 3] = std::array::from_fn(|k| miss[k] / plain);
+    let (p, _) = move_while_the_torso_turns(Some(Follow { across: Some(n) }));
+    let d: [f64; 3] = std::array::from_fn(|k| p[k] - target[k]);
+    let along: f64 = (0..3).map(|k| d[k] * n[k]).sum();
+    let rest = (0..3)
+        .map(|k| (d[k] - along * n[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(
+        along > 0.8 * plain && rest < 0.3 * plain,
+        "with the miss's direction not followed: {along:.3} m along it, {rest:.3} m across \
+         (plain {plain:.3} m)"
+    );
 }
 
 #[test]

@@ -169,6 +169,7 @@ pub fn gripper_grasp(robot: &mut Robot, p: &GraspParams) -> Result<Vec<Stage>, F
     if p.pre_pre_grasp {
         stages.push(Stage::Move {
             name: "pre-pre-grasp",
+            follow: None,
             side,
             keypoint: pinch_keypoint(at(p.approach + 0.08, 0.06), 1.5),
             tolerance: 0.01,
@@ -178,6 +179,7 @@ pub fn gripper_grasp(robot: &mut Robot, p: &GraspParams) -> Result<Vec<Stage>, F
     }
     stages.push(Stage::Move {
         name: "pre-grasp",
+        follow: None,
         side,
         keypoint: pinch_keypoint(at(p.approach, 0.0), 1.5),
         tolerance: 0.005,
@@ -186,6 +188,7 @@ pub fn gripper_grasp(robot: &mut Robot, p: &GraspParams) -> Result<Vec<Stage>, F
     });
     stages.push(Stage::Move {
         name: "grasp",
+        follow: None,
         side,
         keypoint: pinch_keypoint(at(0.0, 0.0), 1.0),
         tolerance: 0.004,
@@ -213,6 +216,7 @@ pub fn gripper_grasp(robot: &mut Robot, p: &GraspParams) -> Result<Vec<Stage>, F
     let lift = p.lift;
     stages.push(Stage::Move {
         name: "lift",
+        follow: None,
         side,
         keypoint: pinch_keypoint(at(0.0, lift), 1.0),
         tolerance: 0.01,

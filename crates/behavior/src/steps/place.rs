@@ -71,6 +71,7 @@ pub fn gripper_place(robot: &mut Robot, p: &PlaceParams) -> Result<Vec<Stage>, F
     let off = offset.clone();
     stages.push(Stage::Move {
         name: "above placement",
+        follow: None,
         side,
         keypoint: Box::new(move |r: &Robot| {
             let (pinch, rot) = pinch_pose(r, side);
@@ -120,6 +121,7 @@ pub fn gripper_place(robot: &mut Robot, p: &PlaceParams) -> Result<Vec<Stage>, F
         Strategy::Position => {
             stages.push(Stage::Move {
                 name: "lower",
+                follow: None,
                 side,
                 keypoint: Box::new(move |r: &Robot| lower_to(r, 0.003)),
                 tolerance: 0.01,
@@ -138,6 +140,7 @@ pub fn gripper_place(robot: &mut Robot, p: &PlaceParams) -> Result<Vec<Stage>, F
             let b2 = baseline.clone();
             stages.push(Stage::Move {
                 name: "lower until supported",
+                follow: None,
                 side,
                 keypoint: Box::new(move |r: &Robot| {
                     if let Ok(mut g) = b2.lock() {
@@ -172,6 +175,7 @@ pub fn gripper_place(robot: &mut Robot, p: &PlaceParams) -> Result<Vec<Stage>, F
     let [back, up] = p.retract.unwrap_or(robot.grippers().hand(side).retract);
     stages.push(Stage::Move {
         name: "retract",
+        follow: None,
         side,
         keypoint: Box::new(move |r: &Robot| {
             let (pinch, rot) = pinch_pose(r, side);

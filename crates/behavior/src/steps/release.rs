@@ -63,6 +63,7 @@ pub fn release(robot: &mut Robot, object: &str, holds: &Holds) -> Result<Vec<Sta
         // torso turned, home lies across the object).
         stages.push(Stage::Move {
             name: "open the hold",
+            follow: None,
             side,
             keypoint: Box::new(move |r: &Robot| {
                 let site = r.zone_site(side, ArmFrame::Wrist);

@@ -416,6 +416,7 @@ fn grasp_stages(
     });
     stages.push(Stage::Move {
         name: "pre-grasp",
+        follow: None,
         side,
         keypoint: Box::new(move |r: &Robot| {
             let g = front_grasp(r, body, hl, side, grip_yaw);
@@ -427,6 +428,7 @@ fn grasp_stages(
     });
     stages.push(Stage::Move {
         name: "grasp",
+        follow: None,
         side,
         keypoint: Box::new(move |r: &Robot| {
             Ok(pinch_at(front_grasp(r, body, hl, side, grip_yaw), 1.0))
@@ -649,6 +651,7 @@ pub fn under_arm_hold(
         grasp_stages(body, hl, inserter, grip_yaw, p.grip_force, &mut stages);
         stages.push(Stage::Move {
             name: "lift",
+            follow: None,
             side: inserter,
             keypoint: pinch_shift(inserter, |_, _| [0.0, 0.0, LIFT]),
             tolerance: 0.01,
@@ -672,6 +675,7 @@ pub fn under_arm_hold(
         // Over to the pre-insert pose at the lifted height: the lower jaw clears the support.
         stages.push(Stage::Move {
             name: "carry",
+            follow: None,
             side: inserter,
             keypoint: insert_keypoint(side, g, p.insert, LIFT, 1.5),
             tolerance: 0.01,
@@ -681,6 +685,7 @@ pub fn under_arm_hold(
     }
     stages.push(Stage::Move {
         name: "pre-insert",
+        follow: None,
         side: inserter,
         keypoint: insert_keypoint(side, g, p.insert, 0.0, 1.0),
         tolerance: 0.006,
@@ -689,6 +694,7 @@ pub fn under_arm_hold(
     });
     stages.push(Stage::Move {
         name: "insert",
+        follow: None,
         side: inserter,
         keypoint: insert_keypoint(side, g, 0.0, 0.0, (p.insert / 0.075).max(1.0)),
         tolerance: 0.006,
@@ -756,6 +762,7 @@ pub fn under_arm_hold(
     });
     stages.push(Stage::Move {
         name: "retract",
+        follow: None,
         side: inserter,
         keypoint: pinch_shift(inserter, |_, rot| {
             [
@@ -903,6 +910,7 @@ pub fn under_arm_retrieve(
     // a straight sweep to the front end would cross the chest.
     stages.push(Stage::Move {
         name: "approach",
+        follow: None,
         side,
         keypoint: Box::new(move |r: &Robot| {
             Ok(pinch_at(
@@ -933,6 +941,7 @@ pub fn under_arm_retrieve(
     stages.push(Stage::Wait(0.3));
     stages.push(Stage::Move {
         name: "pull out",
+        follow: None,
         side,
         keypoint: pinch_shift(side, move |r, _| {
             // Along the object's own axis, as it lies: it slides out of the gap.

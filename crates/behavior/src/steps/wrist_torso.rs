@@ -8,7 +8,9 @@ use crate::stage::{KeypointFn, Stage, StageMachine, Status};
 use wbhold_control::AdmittanceParams;
 use wbhold_kin::Pose;
 use wbhold_kin::frames::{rot_z, yaw_of_quat};
-use wbhold_robot::{ArmFrame, Contact, Keypoint, Robot, RobotError, SHOULDER_ROLL_CLEARANCE};
+use wbhold_robot::{
+    ArmFrame, Contact, Follow, Keypoint, Robot, RobotError, SHOULDER_ROLL_CLEARANCE,
+};
 use wbhold_sim::Side;
 use wbhold_task::{Approach, BodyHold, HoldAt, Strategy};
 
@@ -21,6 +23,13 @@ pub const WRIST_HALF_WIDTH: f64 = 0.036;
 
 /// Least outward shoulder roll (rad) while the wrist goes around an object beside the torso.
 pub const SIDE_HOLD_ROLL: f64 = 0.5;
+
+/// How far (m) ahead of the middle of the torso's side a side hold leaves an object (see
+/// [`side_draw_back`]).
+pub const SIDE_AHEAD_MAX: f64 = 0.05;
+
+/// Farthest (m) a side hold draws an object back (see [`side_draw_back`]).
+pub const MAX_DRAW_BACK: f64 = 0.04;
 
 /// Extra outward shoulder roll (rad) of the other arm during a wrist–torso hold.
 pub const OTHER_ARM_ASIDE: f64 = 0.35;
@@ -51,6 +60,12 @@ pub struct HoldParams {
     /// Straight to the pre-hold pose (the arm is posed outside the object already), not over
     /// the object first.
     pub direct: bool,
+    /// The object waits on a support beside a torso that sways (HOMIE steps in place): the
+    /// wrist's moves toward it keep their targets still in the world (see
+    /// [`wbhold_robot::Follow`]), and the push draws it back if it stands too far ahead
+    /// ([`side_draw_back`]). On for a side hold that comes over the object; a direct one's
+    /// object is handed in beside an arm posed for it.
+    pub follow: bool,
 }
 
 impl HoldParams {
@@ -67,6 +82,7 @@ impl HoldParams {
             at: HoldAt::Front,
             elbow_out: 0.0,
             direct: false,
+            follow: false,
         }
     }
 
@@ -79,6 +95,7 @@ impl HoldParams {
         p.press_above = h.press_above;
         p.at = h.at;
         p.direct = h.approach == Approach::Direct;
+        p.follow = h.at == HoldAt::Side && !p.direct;
         if let Some(e) = h.elbow_out {
             p.elbow_out = e;
         } else if h.at == HoldAt::Side {
@@ -104,6 +121,18 @@ pub fn torso_face(r: &Robot, side: Side, at: HoldAt) -> ([f64; 3], [f64; 3]) {
     let len = (a[0] * a[0] + a[1] * a[1]).sqrt().max(1e-9);
     let n = [a[0] / len, a[1] / len, 0.0];
     ([c[0] + n[0] * h[axis], c[1] + n[1] * h[axis], c[2]], n)
+}
+
+/// How far (m) a side hold draws its object back while the wrist pushes it in (the wrist drags
+/// it along its support), and the torso's forward direction (world): the torso's side is flat
+/// only around its middle, so an object more than [`SIDE_AHEAD_MAX`] ahead of the middle (the
+/// touch zone's centre) is drawn back, by at most [`MAX_DRAW_BACK`].
+pub fn side_draw_back(r: &Robot, side: Side, body: usize) -> (f64, [f64; 3]) {
+    let (_, front) = torso_face(r, side, HoldAt::Front);
+    let (mid, _) = torso_face(r, side, HoldAt::Side);
+    let c = r.sim().xpos(body);
+    let ahead = (c[0] - mid[0]) * front[0] + (c[1] - mid[1]) * front[1];
+    ((ahead - SIDE_AHEAD_MAX).clamp(0.0, MAX_DRAW_BACK), front)
 }
 
 /// Keeps an arm's shoulder rolled out by at least `outward` in its IK, as a stage's result.
@@ -173,6 +202,8 @@ pub fn wrist_torso_hold(robot: &mut Robot, p: &HoldParams) -> Result<Vec<Stage>,
     let over = c[2] + obj.shape.half_height() + 0.05 - zp;
     let elbow_out = p.elbow_out;
     let at = p.at;
+    let following = p.follow;
+    let follow = move |across: Option<[f64; 3]>| following.then_some(Follow { across });
     let free = move || -> Stage {
         Stage::Action(
             "elbow free",
@@ -216,6 +247,7 @@ pub fn wrist_torso_hold(robot: &mut Robot, p: &HoldParams) -> Result<Vec<Stage>,
             ),
             Stage::Move {
                 name: "over the object",
+                follow: None,
                 side,
                 keypoint: kp(wrist_at(wrist_off + p.clearance + 0.06, over), 1.2),
                 tolerance: 0.015,
@@ -224,6 +256,7 @@ pub fn wrist_torso_hold(robot: &mut Robot, p: &HoldParams) -> Result<Vec<Stage>,
             },
             Stage::Move {
                 name: "clear of the object",
+                follow: None,
                 side,
                 keypoint: kp(wrist_at(wrist_off + p.clearance + 0.06, 0.05), 0.8),
                 tolerance: 0.01,
@@ -238,6 +271,7 @@ pub fn wrist_torso_hold(robot: &mut Robot, p: &HoldParams) -> Result<Vec<Stage>,
                 // object and the torso.
                 Stage::Move {
                     name: "raise the wrist",
+                    follow: None,
                     side,
                     keypoint: Box::new(move |r: &Robot| {
                         let s = r.sim().site_xpos(r.zone_site(side, ArmFrame::Wrist));
@@ -257,6 +291,7 @@ pub fn wrist_torso_hold(robot: &mut Robot, p: &HoldParams) -> Result<Vec<Stage>,
                 },
                 Stage::Move {
                     name: "outside the object",
+                    follow: follow(None),
                     side,
                     keypoint: kp(wrist_at(wrist_off + p.clearance + 0.02, over), 1.0),
                     tolerance: 0.01,
@@ -269,6 +304,7 @@ pub fn wrist_torso_hold(robot: &mut Robot, p: &HoldParams) -> Result<Vec<Stage>,
     });
     stages.push(Stage::Move {
         name: "pre-hold",
+        follow: follow(None),
         side,
         keypoint: kp(wrist_at(wrist_off + p.clearance, 0.0), 1.0),
         tolerance: 0.006,
@@ -299,20 +335,29 @@ pub fn wrist_torso_hold(robot: &mut Robot, p: &HoldParams) -> Result<Vec<Stage>,
     let (torso_sensor, _) = robot.index().torso_zone(side);
     // The zone box bounds the whole torso; its surface at the object's height may lie deeper.
     let travel = p.clearance + gap.max(0.0) + 0.05;
+    let body = obj.body;
     stages.push(Stage::Move {
         name: "close the sandwich",
+        // Not along the push: it moves the object that way.
+        follow: follow(Some(n)),
         side,
         keypoint: Box::new(move |r: &Robot| {
             // From where the wrist's reference is now, along −n.
             let s = r.sim().site_xpos(r.zone_site(side, ArmFrame::Wrist));
+            // Beside the torso, an object too far ahead is also drawn back.
+            let (back, front) = match at {
+                HoldAt::Side if following => side_draw_back(r, side, body),
+                _ => (0.0, [0.0; 3]),
+            };
+            let d: [f64; 2] = std::array::from_fn(|k| -n[k] * travel - front[k] * back);
             Ok(Keypoint {
                 frame: ArmFrame::Wrist,
                 pose: Pose {
-                    pos: [s[0] - n[0] * travel, s[1] - n[1] * travel, s[2]],
+                    pos: [s[0] + d[0], s[1] + d[1], s[2]],
                     rot,
                 },
                 orientation_cost: 0.3,
-                duration: (travel / 0.03).max(0.5),
+                duration: (travel.hypot(back) / 0.03).max(0.5),
             })
         }),
         tolerance: 0.01,
@@ -360,7 +405,6 @@ pub fn wrist_torso_hold(robot: &mut Robot, p: &HoldParams) -> Result<Vec<Stage>,
         ));
         stages.push(Stage::Wait(1.2));
     }
-    let body = obj.body;
     stages.push(Stage::Check(
         "hold check",
         Box::new(move |r: &Robot| check_body_hold(r, side, body, ArmFrame::Wrist)),
