@@ -31,6 +31,37 @@ fn a_wrist_torso_hold_carries_the_box_five_metres_from_the_task_file() {
     assert!(bx[2] > 0.75, "box {bx:?}");
 }
 
+/// Seeds of `side_hold.toml` that used to fail, each for its own reason: 3, the wrist came down
+/// where the box had been before the torso swayed and knocked it off the shelf; 4, the seeds
+/// moved the box off the narrower shelf's outer edge before the robot came; 8, the box was still
+/// on the shelf when HOMIE's pelvis sank at the walk's start and was driven into it; 9, the box
+/// stood too far ahead of the torso's flat side and the push slid it past the chest.
+#[test]
+fn a_side_hold_holds_at_the_seeds_that_used_to_drop_the_box() {
+    let dir = common::scratch("side_hold_seeds");
+    let summary = dir.join("summary.json");
+    let run = common::wbhold(&[
+        "run",
+        common::task_path("side_hold.toml").to_str().unwrap(),
+        "--seeds",
+        "3,4,8,9",
+        "--threads",
+        "2",
+        "--quiet",
+        "--out",
+        dir.join("logs").to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    for r in v["runs"].as_array().expect("runs") {
+        assert_eq!(r["success"], true, "seed {}: {r}", r["seed"]);
+    }
+    assert_eq!(v["successes"], 4, "{v}");
+    assert!(run.status.success());
+}
+
 #[test]
 fn a_side_hold_keeps_the_box_against_the_torso_side_while_walking_two_metres() {
     let s = common::run_task_cli("side_hold.toml", "side_hold_task");
