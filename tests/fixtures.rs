@@ -12,8 +12,8 @@
 //! (AVX-512, AVX2 + FMA, or neither), which names the platform a record belongs to. On a
 //! platform with its record the run must match it exactly. On one without, the test runs the
 //! task twice and checks that the two runs are identical (determinism), and says so, with the
-//! outcome beside the recorded one (a marginal task — `side_hold.toml`, 2/20 seeds — may end
-//! differently on another platform's last bits, which says nothing about the change under test).
+//! outcome beside the recorded one (a task marginal at its default seed may end differently on
+//! another platform's last bits, which says nothing about the change under test).
 //!
 //! A change that alters a trajectory on purpose re-records the fixtures in a commit of its own
 //! that says why: `WBHOLD_RECORD_FIXTURES=1 cargo test --release --test fixtures` (it records
