@@ -324,7 +324,8 @@ impl Robot {
         self.arms[side.index()].move_to(&self.sim, &self.control.upper, kp, tolerance, t, None)
     }
 
-    /// [`Self::move_arm`], following an object while the move runs (see [`Follow`]).
+    /// [`Self::move_arm`], keeping the target still in the world while the torso sways (see
+    /// [`Follow`]).
     pub fn move_arm_following(
         &mut self,
         side: Side,

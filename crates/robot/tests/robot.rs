@@ -37,16 +37,13 @@ fn references(r: &Robot, keep: impl Fn(&str) -> bool) -> Vec<f64> {
         .collect()
 }
 
-#[test]
-fn an_arm_move_changes_only_that_arms_references() {
+/// The robot after 1 s standing, its left pinch point, and a keypoint for it 5 cm up, out and
+/// forward (a move of `duration` s).
+fn standing_with_a_keypoint_5_cm_away(duration: f64) -> (Robot, [f64; 3], Keypoint) {
     let mut r = robot(CUBE_SCENE);
     for _ in 0..1000 {
         r.tick().unwrap();
     }
-    let left = arm_joints(Side::Left);
-    let is_left = |n: &str| left.contains(&n);
-    let others0 = references(&r, |n| !is_left(n));
-    let left0 = references(&r, is_left);
     let p0 = r.sim().site_xpos(r.zone_site(Side::Left, ArmFrame::Pinch));
     let kp = Keypoint {
         frame: ArmFrame::Pinch,
@@ -55,8 +52,18 @@ fn an_arm_move_changes_only_that_arms_references() {
             rot: rot_z(0.0),
         },
         orientation_cost: 0.0,
-        duration: 0.5,
+        duration,
     };
+    (r, p0, kp)
+}
+
+#[test]
+fn an_arm_move_changes_only_that_arms_references() {
+    let (mut r, p0, kp) = standing_with_a_keypoint_5_cm_away(0.5);
+    let left = arm_joints(Side::Left);
+    let is_left = |n: &str| left.contains(&n);
+    let others0 = references(&r, |n| !is_left(n));
+    let left0 = references(&r, is_left);
     r.move_arm(Side::Left, &kp, 0.01).expect("reachable");
     for _ in 0..800 {
         r.tick().unwrap();
@@ -91,20 +98,7 @@ fn an_arm_move_changes_only_that_arms_references() {
 /// Where the left pinch point ends (world) after a 5 cm move up, out and forward while the
 /// waist turns 0.2 rad: plain (`None`) or keeping the target still in the world.
 fn move_while_the_torso_turns(follow: Option<Follow>) -> ([f64; 3], [f64; 3]) {
-    let mut r = robot(CUBE_SCENE);
-    for _ in 0..1000 {
-        r.tick().unwrap();
-    }
-    let p0 = r.sim().site_xpos(r.zone_site(Side::Left, ArmFrame::Pinch));
-    let kp = Keypoint {
-        frame: ArmFrame::Pinch,
-        pose: wbhold_kin::Pose {
-            pos: [p0[0] + 0.05, p0[1] + 0.05, p0[2] + 0.05],
-            rot: rot_z(0.0),
-        },
-        orientation_cost: 0.0,
-        duration: 0.8,
-    };
+    let (mut r, _, kp) = standing_with_a_keypoint_5_cm_away(0.8);
     match follow {
         Some(f) => r.move_arm_following(Side::Left, &kp, 0.01, f),
         None => r.move_arm(Side::Left, &kp, 0.01),
