@@ -35,7 +35,8 @@ fn a_wrist_torso_hold_carries_the_box_five_metres_from_the_task_file() {
 /// where the box had been before the torso swayed and knocked it off the shelf; 4, the seeds
 /// moved the box off the narrower shelf's outer edge before the robot came; 8, the box was still
 /// on the shelf when HOMIE's pelvis sank at the walk's start and was driven into it; 9, the box
-/// stood too far ahead of the torso's flat side and the push slid it past the chest.
+/// stood too far ahead of the torso's flat side and the push slid it past the chest; 10, the
+/// push dragged a box the seeds had moved 1.9 cm back off the shorter shelf's rear edge.
 #[test]
 fn a_side_hold_holds_at_the_seeds_that_used_to_drop_the_box() {
     let dir = common::scratch("side_hold_seeds");
@@ -44,7 +45,7 @@ fn a_side_hold_holds_at_the_seeds_that_used_to_drop_the_box() {
         "run",
         common::task_path("side_hold.toml").to_str().unwrap(),
         "--seeds",
-        "3,4,8,9",
+        "3,4,8,9,10",
         "--threads",
         "2",
         "--quiet",
@@ -58,7 +59,7 @@ fn a_side_hold_holds_at_the_seeds_that_used_to_drop_the_box() {
     for r in v["runs"].as_array().expect("runs") {
         assert_eq!(r["success"], true, "seed {}: {r}", r["seed"]);
     }
-    assert_eq!(v["successes"], 4, "{v}");
+    assert_eq!(v["successes"], 5, "{v}");
     assert!(run.status.success());
 }
 
