@@ -366,7 +366,7 @@ impl ArmDriver {
 
     /// Plans a straight-line move of a frame to a keypoint, starting at time `t`. Fails (and
     /// leaves the arm where it is) if the keypoint is out of reach within `tolerance` (m). With
-    /// `follow`, the move follows an object (see [`Follow`]).
+    /// `follow`, the target stays still in the world while the torso sways (see [`Follow`]).
     pub fn move_to(
         &mut self,
         sim: &Sim,

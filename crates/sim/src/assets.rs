@@ -94,7 +94,7 @@ impl Assets {
     /// Checks every manifest file under `prefix` (e.g. `unitree_g1/`) and returns the folder.
     /// A file is hashed once while its size and modification time stay as they were when it
     /// matched: within a process, and across processes through `verified-assets.tsv` in the
-    /// cache folder ([`crate::cache::cache_root`]), so a warm start-up reads no asset.
+    /// cache folder ([`crate::cache_dir::cache_root`]), so a warm start-up reads no asset.
     pub fn verified_dir(&self, prefix: &str) -> Result<PathBuf, SimError> {
         let mut guard = VERIFIED.lock().unwrap_or_else(|p| p.into_inner());
         let known = guard.get_or_insert_with(load_stamps);
@@ -163,7 +163,7 @@ fn mtime_ns(meta: &std::fs::Metadata) -> u128 {
 }
 
 fn stamps_file() -> Option<PathBuf> {
-    crate::cache::cache_root().map(|d| d.join("verified-assets.tsv"))
+    crate::cache_dir::cache_root().map(|d| d.join("verified-assets.tsv"))
 }
 
 /// The stamps of earlier processes (none if there is no cache or no readable file).
@@ -206,7 +206,7 @@ fn save_stamps(known: &HashMap<PathBuf, Stamp>) {
         })
         .collect();
     rows.sort();
-    let _ = crate::cache::write_atomically(&file, |f| {
+    let _ = crate::cache_dir::write_atomically(&file, |f| {
         std::io::Write::write_all(f, rows.concat().as_bytes())
     });
 }

@@ -21,13 +21,13 @@
 //! sha256 took a fifth of a warm start-up). At most [`MAX_BYTES`] of models are
 //! kept; the least recently used go first.
 use crate::SimError;
-use crate::desc::SceneDesc;
-use crate::scene::SceneOptions;
+pub use crate::cache_dir::cache_root;
+use crate::cache_dir::write_atomically;
+use crate::desc::{SceneDesc, SceneOptions};
 use mujoco_rs::prelude::MjModel;
 use sha2::{Digest, Sha256};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::SystemTime;
 
 /// Bytes of models kept in the cache folder (an entry of the 29-DoF G1 with two 2F-85 is
@@ -40,23 +40,6 @@ const MAGIC: &[u8; 8] = b"WBHMJB2\n";
 const HEADER: usize = MAGIC.len() + 4 + 8;
 /// A hash of this crate's source files, computed by `build.rs`.
 const SOURCE_HASH: &str = env!("WBHOLD_SIM_SOURCE_HASH");
-
-/// The folder of wbhold's caches, from the environment (see the module docs); `None`: off.
-pub fn cache_root() -> Option<PathBuf> {
-    match std::env::var_os("WBHOLD_CACHE") {
-        Some(v) if v.is_empty() || v == "off" => None,
-        Some(v) => Some(PathBuf::from(v)),
-        None => std::env::var_os("XDG_CACHE_HOME")
-            .filter(|v| !v.is_empty())
-            .map(PathBuf::from)
-            .or_else(|| {
-                std::env::var_os("HOME")
-                    .filter(|v| !v.is_empty())
-                    .map(|h| PathBuf::from(h).join(".cache"))
-            })
-            .map(|d| d.join("wbhold")),
-    }
-}
 
 /// Where a model came from.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -220,34 +203,6 @@ fn key_of(what: &str, assets_root: &Path, rest: &str) -> String {
 
 fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
-}
-
-/// Writes `path` (its folder created if need be) through `write` into a temporary file beside it
-/// that no other writer (thread or process) uses, then renames it into place: a reader sees the
-/// old file, the whole new one, or none. The temporary file is removed when anything fails.
-pub(crate) fn write_atomically(
-    path: &Path,
-    write: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
-) -> std::io::Result<()> {
-    static SERIAL: AtomicU64 = AtomicU64::new(0);
-    let name = path
-        .file_name()
-        .map_or_else(|| "entry".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(
-        ".{name}.{}.{}.tmp",
-        std::process::id(),
-        SERIAL.fetch_add(1, Ordering::Relaxed)
-    ));
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir)?;
-    }
-    let written = std::fs::File::create(&tmp)
-        .and_then(|mut f| write(&mut f))
-        .and_then(|()| std::fs::rename(&tmp, path));
-    if written.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    written
 }
 
 /// The touch zones' boxes of a robot variant (centre and half size in the body's frame, per

@@ -1,5 +1,6 @@
 //! What a scene is made of, as the simulation needs it: the robot variant, the free objects,
-//! the static props and the timestep ([`SceneDesc`]). The task format (`wbhold-task`) parses its
+//! the static props and the timestep ([`SceneDesc`]), and the composition's options that are
+//! not part of a task file ([`SceneOptions`]). The task format (`wbhold-task`) parses its
 //! files into these types and converts a task into a [`SceneDesc`]; this crate knows nothing of
 //! task files.
 use serde::Serialize;
@@ -271,4 +272,15 @@ mod tests {
         let q = std::f64::consts::FRAC_PI_2;
         assert!((b.half_extent_along(q, [1.0, 0.0]) - 0.05).abs() < 1e-12);
     }
+}
+
+/// Options of the composition that are not part of a task file (tests, experiments).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SceneOptions {
+    /// Weld the pelvis, upright, to this world position: isolates the upper body from balance
+    /// in controller tests.
+    pub weld_pelvis: Option<[f64; 3]>,
+    /// A payload rigidly at each pinch point (kg per hand): a small non-colliding sphere on
+    /// each wrist_yaw_link, for the load experiments.
+    pub pinch_load_kg: Option<f64>,
 }

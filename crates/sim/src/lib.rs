@@ -8,6 +8,7 @@
 //! - [`Sim`]: the running simulation, with name lookups done once at start-up.
 pub mod assets;
 pub mod cache;
+mod cache_dir;
 pub mod desc;
 mod error;
 pub mod g1;

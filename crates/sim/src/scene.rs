@@ -5,6 +5,7 @@
 //! sites, torque-motor actuators with the G1's torque limits, touch sensors on site zones, a
 //! floor, the task's objects and static props.
 use crate::cache::ZoneCache;
+pub use crate::desc::SceneOptions;
 use crate::desc::{PropKind, SceneDesc, Shape, Side};
 use crate::g1::{G1_LEG_JOINTS, G1_UPPER_JOINTS};
 use crate::variant::{BodyDesc, GRIP_CONDIM, Robot, touch_sensor};
@@ -79,17 +80,6 @@ pub fn touch_zones(robot: &Robot) -> Vec<TouchZone> {
 const TOUCH_MARGIN: f64 = 0.006;
 /// Upper edge of the lateral torso zones in the torso frame (the shoulder joints sit at 0.248).
 const LATERAL_TOP_Z: f64 = 0.22;
-
-/// Options of the composition that are not part of a task file (tests, experiments).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct SceneOptions {
-    /// Weld the pelvis, upright, to this world position: isolates the upper body from balance
-    /// in controller tests.
-    pub weld_pelvis: Option<[f64; 3]>,
-    /// A payload rigidly at each pinch point (kg per hand): a small non-colliding sphere on
-    /// each wrist_yaw_link, for the load experiments.
-    pub pinch_load_kg: Option<f64>,
-}
 
 /// Builds the composed scene. The returned spec compiles with [`compile`].
 pub fn compose(assets: &Assets, desc: &SceneDesc) -> Result<MjSpec, SimError> {
