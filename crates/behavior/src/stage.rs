@@ -167,11 +167,9 @@ fn start_stage(stage: &mut Stage, robot: &mut Robot) -> Result<(), Failure> {
             ..
         } => {
             let kp = keypoint(robot)?;
-            match follow {
-                Some(f) => robot.move_arm_following(*side, &kp, *tolerance, *f),
-                None => robot.move_arm(*side, &kp, *tolerance),
-            }
-            .map_err(|e| Failure::from(e).in_stage(name))
+            robot
+                .move_arm_with(*side, &kp, *tolerance, *follow)
+                .map_err(|e| Failure::from(e).in_stage(name))
         }
         Stage::Joints {
             side, q, duration, ..

@@ -295,8 +295,7 @@ fn a_bottle_tilted_in_the_jaws_is_set_down_upright_when_the_place_levels_it() {
 fn axis_in_pinch(r: &Robot, body: usize) -> [f64; 3] {
     let m = r.sim().site_xmat(r.zone_site(Side::Left, ArmFrame::Pinch));
     let up = wbhold_kin::frames::quat_z_axis(r.sim().xquat(body));
-    // Rᵀ up: the frame's axes are R's columns.
-    std::array::from_fn(|c| m[c] * up[0] + m[3 + c] * up[1] + m[6 + c] * up[2])
+    wbhold_kin::frames::mat_t_vec(&m, up)
 }
 
 #[test]

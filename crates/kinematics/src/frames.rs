@@ -154,6 +154,12 @@ pub fn mat_vec(m: &[f64; 9], v: [f64; 3]) -> [f64; 3] {
     std::array::from_fn(|i| m[3 * i] * v[0] + m[3 * i + 1] * v[1] + m[3 * i + 2] * v[2])
 }
 
+/// `mᵀ · v` for a row-major 3 × 3 matrix: a world vector in the frame whose axes are `m`'s
+/// columns.
+pub fn mat_t_vec(m: &[f64; 9], v: [f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|i| m[i] * v[0] + m[3 + i] * v[1] + m[6 + i] * v[2])
+}
+
 pub fn mat_mul(a: &[f64; 9], b: &[f64; 9]) -> [f64; 9] {
     std::array::from_fn(|i| {
         let (r, c) = (i / 3, i % 3);

@@ -24,7 +24,7 @@ use crate::frame::{ArmFrame, SensorSum};
 use crate::index::Zone;
 use wbhold_control::traj::{JointSpline, min_jerk};
 use wbhold_control::{Admittance, AdmittanceParams, UpperBodyController};
-use wbhold_kin::frames::{distance, slerp_rot};
+use wbhold_kin::frames::{distance, mat_t_vec, mat_vec, slerp_rot};
 use wbhold_kin::{
     Configuration, ConfigurationLimit, ConvergeOptions, Frame, FrameTask, IkStack, Pose,
     mat_from_quat,
@@ -128,8 +128,7 @@ struct Following {
 /// A world point `p` in the frame of body `root` (row-major world rotation `r`).
 fn in_frame(sim: &Sim, root: usize, r: &[f64; 9], p: [f64; 3]) -> [f64; 3] {
     let o = sim.xpos(root);
-    let d = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
-    std::array::from_fn(|i| r[i] * d[0] + r[3 + i] * d[1] + r[6 + i] * d[2])
+    mat_t_vec(r, [p[0] - o[0], p[1] - o[1], p[2] - o[2]])
 }
 
 impl Following {
@@ -139,9 +138,7 @@ impl Following {
         let r = mat_from_quat(sim.xquat(torso));
         let p = in_frame(sim, torso, &r, self.target);
         let d: [f64; 3] = std::array::from_fn(|i| p[i] - self.start[i]);
-        let r0 = &self.rot0;
-        let mut w: [f64; 3] =
-            std::array::from_fn(|i| r0[3 * i] * d[0] + r0[3 * i + 1] * d[1] + r0[3 * i + 2] * d[2]);
+        let mut w = mat_vec(&self.rot0, d);
         if let Some(n) = self.across {
             let a = w[0] * n[0] + w[1] * n[1] + w[2] * n[2];
             for (wk, nk) in w.iter_mut().zip(n) {
@@ -419,24 +416,15 @@ impl ArmDriver {
         kp: &Keypoint,
         spec: Follow,
     ) -> Result<Following, PlanError> {
-        const H: f64 = 0.01;
         let end = self.cfg.pose(self.frame(kp.frame));
-        let q_end = self.cfg.joint_positions_vec();
-        self.stack.posture.set_target(&q_end).map_err(ik_err)?;
+        let mut q_end = [0.0; 7];
+        self.cfg.joint_positions(&mut q_end);
         let mut dqdp = [[0.0; 7]; 3];
         for (k, col) in dqdp.iter_mut().enumerate() {
-            self.cfg.set_joint_positions(&q_end).map_err(ik_err)?;
-            let mut pos = end.pos;
-            pos[k] += H;
+            let mut axis = [0.0; 3];
+            axis[k] = 1.0;
             // At the edge of reach the offset is reached in part: the part that is, is followed.
-            self.solve(
-                kp.frame,
-                Pose { pos, rot: end.rot },
-                kp.orientation_cost,
-                100,
-            )?;
-            let q1 = self.cfg.joint_positions_vec();
-            *col = std::array::from_fn(|i| (q1[i] - q_end[i]) / H);
+            (*col, _) = self.offset_dq(kp.frame, q_end, end, axis, kp.orientation_cost, 100)?;
         }
         self.cfg.set_joint_positions(&q_end).map_err(ik_err)?;
         let rot0 = mat_from_quat(sim.xquat(self.torso));
@@ -534,26 +522,44 @@ impl ArmDriver {
         f: ArmFrame,
         normal: [f64; 3],
     ) -> Result<[f64; 7], PlanError> {
-        const H: f64 = 0.01;
         let start = self.reference_pose(sim, upper, f)?;
         let q0 = self.reference(upper);
         if f == ArmFrame::UpperArm {
             return self.linearize_roll(f, start.pos, q0, normal);
         }
-        self.stack.posture.set_target(&q0).map_err(ik_err)?;
-        let target = Pose {
-            pos: std::array::from_fn(|k| start.pos[k] + H * normal[k]),
-            rot: start.rot,
-        };
-        let (e, _) = self.solve(f, target, 0.3, 200)?;
+        let (dqdx, e) = self.offset_dq(f, q0, start, normal, 0.3, 200)?;
         if e > 2e-3 {
             return Err(PlanError::Unreachable {
                 position: e,
                 orientation: 0.0,
             });
         }
-        let q1 = self.cfg.joint_positions_vec();
-        Ok(std::array::from_fn(|i| (q1[i] - q0[i]) / H))
+        Ok(dqdx)
+    }
+
+    /// ∂q/∂x of frame `f` at joints `q0` (where it is at pose `from`) for an offset along
+    /// `dir`: IK from `q0` (and toward it) for a [`LINEARIZE_STEP`] offset, orientation kept.
+    /// Also the IK's remaining position error (m). Leaves the configuration at the solution.
+    fn offset_dq(
+        &mut self,
+        f: ArmFrame,
+        q0: [f64; 7],
+        from: Pose,
+        dir: [f64; 3],
+        orientation_cost: f64,
+        iterations: usize,
+    ) -> Result<([f64; 7], f64), PlanError> {
+        const H: f64 = LINEARIZE_STEP;
+        self.cfg.set_joint_positions(&q0).map_err(ik_err)?;
+        self.stack.posture.set_target(&q0).map_err(ik_err)?;
+        let target = Pose {
+            pos: std::array::from_fn(|k| from.pos[k] + H * dir[k]),
+            rot: from.rot,
+        };
+        let (e, _) = self.solve(f, target, orientation_cost, iterations)?;
+        let mut q1 = [0.0; 7];
+        self.cfg.joint_positions(&mut q1);
+        Ok((std::array::from_fn(|i| (q1[i] - q0[i]) / H), e))
     }
 
     /// ∂q/∂x for the upper arm: it presses by turning about the shoulder's roll axis (an arm
@@ -676,6 +682,9 @@ impl ArmDriver {
         }
     }
 }
+
+/// The offset (m) by which the IK linearises a frame's motion (presses, following moves).
+const LINEARIZE_STEP: f64 = 0.01;
 
 /// Least lever (m per rad of shoulder roll) for an upper-arm press: below it the frame hardly
 /// moves along the press's normal when the shoulder rolls.

@@ -320,28 +320,20 @@ impl Robot {
 
     /// Plans a straight-line move of an arm frame to a keypoint, starting now.
     pub fn move_arm(&mut self, side: Side, kp: &Keypoint, tolerance: f64) -> Result<(), PlanError> {
-        let t = self.sim.time();
-        self.arms[side.index()].move_to(&self.sim, &self.control.upper, kp, tolerance, t, None)
+        self.move_arm_with(side, kp, tolerance, None)
     }
 
-    /// [`Self::move_arm`], keeping the target still in the world while the torso sways (see
-    /// [`Follow`]).
-    pub fn move_arm_following(
+    /// [`Self::move_arm`]; with `follow`, keeping the target still in the world while the torso
+    /// sways (see [`Follow`]).
+    pub fn move_arm_with(
         &mut self,
         side: Side,
         kp: &Keypoint,
         tolerance: f64,
-        follow: Follow,
+        follow: Option<Follow>,
     ) -> Result<(), PlanError> {
         let t = self.sim.time();
-        self.arms[side.index()].move_to(
-            &self.sim,
-            &self.control.upper,
-            kp,
-            tolerance,
-            t,
-            Some(follow),
-        )
+        self.arms[side.index()].move_to(&self.sim, &self.control.upper, kp, tolerance, t, follow)
     }
 
     /// Whether an arm reaches a keypoint from its reference (nothing moves).

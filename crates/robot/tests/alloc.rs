@@ -154,7 +154,7 @@ fn the_tick_allocates_nothing_with_moves_grips_and_presses() {
         ..kp
     };
     world
-        .move_arm_following(Side::Left, &back, 0.01, Follow { across: None })
+        .move_arm_with(Side::Left, &back, 0.01, Some(Follow { across: None }))
         .unwrap();
     world.move_waist([0.0, 0.0, 0.0], 0.5);
     assert_eq!(ticks_allocating(&mut world, 600), 0, "moving, following");

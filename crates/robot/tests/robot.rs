@@ -99,11 +99,8 @@ fn an_arm_move_changes_only_that_arms_references() {
 /// waist turns 0.2 rad: plain (`None`) or keeping the target still in the world.
 fn move_while_the_torso_turns(follow: Option<Follow>) -> ([f64; 3], [f64; 3]) {
     let (mut r, _, kp) = standing_with_a_keypoint_5_cm_away(0.8);
-    match follow {
-        Some(f) => r.move_arm_following(Side::Left, &kp, 0.01, f),
-        None => r.move_arm(Side::Left, &kp, 0.01),
-    }
-    .expect("reachable");
+    r.move_arm_with(Side::Left, &kp, 0.01, follow)
+        .expect("reachable");
     r.move_waist([0.2, 0.0, 0.0], 0.6);
     for _ in 0..1500 {
         r.tick().unwrap();

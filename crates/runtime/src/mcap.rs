@@ -208,10 +208,8 @@ impl LogIndex {
         for (k, o) in snap.objects.iter_mut().enumerate() {
             let body = self.objects[k];
             let p = sim.xpos(body);
-            let d = [p[0] - p0[0], p[1] - p0[1], p[2] - p0[2]];
-            // Rᵀ d: the torso frame's axes are R's columns.
-            let local: [f64; 3] =
-                std::array::from_fn(|c| r[c] * d[0] + r[3 + c] * d[1] + r[6 + c] * d[2]);
+            let local =
+                wbhold_kin::frames::mat_t_vec(&r, [p[0] - p0[0], p[1] - p0[1], p[2] - p0[2]]);
             let (before, at) = self.last[k];
             let dt = t - at;
             o.slip = if dt > 0.0 {
